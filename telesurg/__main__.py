@@ -1,0 +1,5 @@
+import sys
+
+from telesurg.cli import main
+
+sys.exit(main())

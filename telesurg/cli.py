@@ -1,0 +1,83 @@
+"""Command line: ``telesurg run [SCENARIO.toml] [--set section.key=value ...] [--out DIR]``.
+
+Exit status: 0 done, 1 the run diverged or failed (its log stays readable),
+2 bad input (one line naming the key and what is allowed; nothing runs).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from telesurg import __version__
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, exit 2
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="telesurg", description="MuJoCo testbed for bilateral tele-surgery.")
+    parser.add_argument("--version", action="version", version=f"telesurg {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    run = sub.add_parser("run", help="run a scenario headless and log it to MCAP",
+                         description="Run a scenario (default: the paper's Section 5) headless.")
+    run.add_argument("scenario", nargs="?", help="scenario TOML file (default: the paper's)")
+    run.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                     help="override one scenario key (repeatable), e.g. --set channel.forward_delay=0.5")
+    run.add_argument("--out", help="output directory (default: runs/<scenario name>)")
+    bar = run.add_mutually_exclusive_group()
+    bar.add_argument("--progress", dest="progress", action="store_true", default=None,
+                     help="show a progress bar even when not on a terminal")
+    bar.add_argument("--no-progress", dest="progress", action="store_false")
+    return parser
+
+
+def _fail(message: str, status: int) -> int:
+    print(f"telesurg: {message}", file=sys.stderr)
+    return status
+
+
+def _run(args: argparse.Namespace) -> int:
+    from telesurg.scenario import ScenarioError, load_scenario
+
+    try:
+        scenario = load_scenario(args.scenario, args.overrides)
+    except ScenarioError as exc:
+        return _fail(f"error: {exc}", 2)
+    out = Path(args.out) if args.out else Path("runs") / (Path(args.scenario).stem if args.scenario else "paper")
+    if out.exists() and not out.is_dir():
+        return _fail(f"error: --out {out}: exists and is not a directory", 2)
+
+    from telesurg.runner import simulate
+
+    try:
+        result = simulate(scenario, out, progress=args.progress)
+    except KeyboardInterrupt:
+        return _fail(f"run interrupted; its log is {out / 'run.mcap'}", 130)
+    except Exception as exc:  # a bug or a broken model: say so in one line, keep the log
+        return _fail(f"run failed: {type(exc).__name__}: {exc}; log up to then: {out / 'run.mcap'}", 1)
+    summary = result.summary()
+    if result.status != "ok":
+        return _fail(f"{result.message}; log up to then: {result.files['log']}", 1)
+    e = summary["sync_error"]
+    settle = e["settling_time"]
+    print(f"simulated {result.sim_time:g} s in {result.wall_seconds:.2f} s "
+          f"({summary['real_time_factor']:.0f}x real time)")
+    print("sync error: final [{:.2e}, {:.2e}] rad, rms [{:.2e}, {:.2e}] rad, settling time {}".format(
+        *e["final"], *e["rms"], "never" if settle is None else f"{settle:g} s"))
+    print(f"wrote {result.files['log']} and {result.files['summary']}")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    if args.command == "run":
+        return _run(args)
+    raise AssertionError(args.command)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

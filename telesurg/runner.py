@@ -1,0 +1,208 @@
+"""Headless runs: the closed loop stepped to the end, logged to MCAP.
+
+A run stops early, with :class:`Diverged`, when the state is non-finite,
+MuJoCo raises a warning, or the state leaves these bounds (checked at every
+logged sample):
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Iterator
+
+import mujoco
+import numpy as np
+
+from telesurg.loop import ClosedLoop, Sample
+from telesurg.mcaplog import StateLogWriter
+from telesurg.metrics import SETTLING_FRACTION, rms, settling_time
+from telesurg.model import Plant, build_plant, initial_data, warning_count, warning_names
+from telesurg.scenario import Scenario
+
+#: Divergence bounds on the logged state (documented in the README).
+MAX_JOINT_ANGLE = 100.0  # rad, |q| of any joint
+MAX_JOINT_SPEED = 1000.0  # rad/s, |q'| of any joint
+MAX_THETA_HAT = 1e6  # |theta_hat| of any component
+
+__doc__ += f"""
+    |q| <= {MAX_JOINT_ANGLE:g} rad, |q'| <= {MAX_JOINT_SPEED:g} rad/s, |theta_hat| <= {MAX_THETA_HAT:g}.
+"""
+
+
+class Diverged(RuntimeError):
+    """The run left the documented bounds; ``t`` is the sim time it was caught at."""
+
+    def __init__(self, t: float, reason: str) -> None:
+        super().__init__(f"run diverged at t = {t:.3f} s: {reason}")
+        self.t = t
+        self.reason = reason
+
+
+@contextlib.contextmanager
+def installed(callback: Callable[[mujoco.MjModel, mujoco.MjData], None]) -> Iterator[None]:
+    """Install ``callback`` as the process-global mjcb_control; always uninstall it."""
+    if mujoco.get_mjcb_control() is not None:
+        raise RuntimeError("an mjcb_control callback is already installed")
+    mujoco.set_mjcb_control(callback)
+    try:
+        yield
+    finally:
+        mujoco.set_mjcb_control(None)
+
+
+def check_sample(s: Sample) -> str | None:
+    """Why this sample is out of bounds, or None."""
+    q = (*s.q_master, *s.q_slave)
+    dq = (*s.dq_master, *s.dq_slave)
+    theta = (*s.theta_hat_master, *s.theta_hat_slave)
+    rest = (*s.tau_master, *s.tau_slave, *s.operator_force, *s.tissue_force)
+    # One sum is non-finite if any term is (or if they overflow, which the
+    # bounds below would flag anyway); map(abs) keeps the checks in C.
+    if not math.isfinite(sum((*q, *dq, *theta, *rest))):
+        return "non-finite state"
+    if max(map(abs, q)) > MAX_JOINT_ANGLE:
+        return f"|q| > {MAX_JOINT_ANGLE:g} rad"
+    if max(map(abs, dq)) > MAX_JOINT_SPEED:
+        return f"|dq| > {MAX_JOINT_SPEED:g} rad/s"
+    if max(map(abs, theta)) > MAX_THETA_HAT:
+        return f"|theta_hat| > {MAX_THETA_HAT:g}"
+    return None
+
+
+@dataclass
+class RunResult:
+    scenario: Scenario
+    steps: int
+    wall_seconds: float
+    t: np.ndarray
+    sync_error: np.ndarray  # (n, 2) rad
+    theta_hat_master: np.ndarray  # (3,) at the last logged sample
+    theta_hat_slave: np.ndarray
+    status: str = "ok"  # "ok" | "diverged" | "failed" | "interrupted"
+    message: str = ""
+    files: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def sim_time(self) -> float:
+        return self.steps * self.scenario.simulation.timestep
+
+    def summary(self) -> dict:
+        e = self.sync_error
+        has = e.shape[0] > 0
+        return {
+            "status": self.status,
+            "message": self.message,
+            "steps": self.steps,
+            "sim_time": self.sim_time,
+            "wall_seconds": self.wall_seconds,
+            "real_time_factor": self.sim_time / self.wall_seconds if self.wall_seconds > 0 else None,
+            "sync_error": {
+                "definition": "q_master(t - forward_delay) - q_slave(t), rad, per joint",
+                "rms": rms(e).tolist() if has else None,
+                "final": e[-1].tolist() if has else None,
+                "initial": e[0].tolist() if has else None,
+                "settling_fraction": SETTLING_FRACTION,
+                "settling_time": settling_time(self.t, e) if has else None,
+                "settling_definition": "earliest t after which max_j |e_j(t)| <= "
+                                       "settling_fraction * max_j |e_j(0)| at every logged sample",
+            },
+            "theta_hat": {"master": self.theta_hat_master.tolist(),
+                          "slave": self.theta_hat_slave.tolist()},
+            "files": self.files,
+        }
+
+
+def _progress(total: int, enabled: bool | None):
+    if enabled is None:
+        enabled = sys.stderr.isatty()
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="step", unit_scale=True, desc="simulating",
+                dynamic_ncols=True, leave=False)
+
+
+def simulate(
+    scenario: Scenario,
+    out_dir: str | Path | None = None,
+    progress: bool | None = None,
+    plant: Plant | None = None,
+) -> RunResult:
+    """Run a scenario to its end (or divergence); log to out_dir/run.mcap if given.
+
+    Raises nothing for divergence: the result's status says so, and the log
+    up to that point is a complete MCAP file.
+    """
+    plant = plant or build_plant(scenario)
+    model = plant.model
+    data = initial_data(plant)
+    loop = ClosedLoop.from_scenario(plant, scenario)
+    writer = None
+    files: dict[str, str] = {}
+    if out_dir is not None:
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        writer = StateLogWriter(out / "run.mcap", scenario, plant.mjcf())
+        files = {"log": str(out / "run.mcap"), "summary": str(out / "summary.json")}
+    n = scenario.steps
+    times: list[float] = []
+    errors: list[tuple[float, float]] = []
+    last: Sample | None = None
+    status, message = "ok", ""
+    bar = _progress(n, progress)
+    start = time.perf_counter()
+    k = 0
+    try:
+        with installed(loop):
+            step = loop.step
+            for k in range(n):
+                step(model, data)
+                s = loop.sample
+                if s is None:
+                    continue
+                loop.sample = None
+                reason = check_sample(s)
+                if reason is None or reason != "non-finite state":
+                    if writer is not None:
+                        writer.write(s)
+                    times.append(s.t)
+                    errors.append(s.sync_error)
+                    last = s
+                if reason is None and warning_count(data):
+                    reason = "MuJoCo warning " + ", ".join(warning_names(data))
+                if reason is not None:
+                    raise Diverged(s.t, reason)
+                if bar is not None:
+                    bar.update(scenario.log_every)
+            k = n
+            if warning_count(data):
+                raise Diverged(data.time, "MuJoCo warning " + ", ".join(warning_names(data)))
+    except Diverged as exc:
+        status, message = "diverged", str(exc)
+    except KeyboardInterrupt:
+        status, message = "interrupted", f"run interrupted at t = {k * scenario.simulation.timestep:.3f} s"
+        raise
+    except Exception as exc:
+        status, message = "failed", f"run failed at t = {k * scenario.simulation.timestep:.3f} s: {exc}"
+        raise
+    finally:
+        wall = time.perf_counter() - start
+        if bar is not None:
+            bar.close()
+        if writer is not None:
+            writer.close()
+        result = RunResult(
+            scenario, k, wall, np.asarray(times), np.asarray(errors, dtype=float).reshape(-1, 2),
+            np.asarray(last.theta_hat_master if last else scenario.controller.theta_hat0),
+            np.asarray(last.theta_hat_slave if last else scenario.controller.theta_hat0),
+            status, message, files)
+        if out_dir is not None:
+            Path(files["summary"]).write_text(json.dumps(result.summary(), indent=2) + "\n")
+    return result
