@@ -47,7 +47,8 @@ def _run(args: argparse.Namespace) -> int:
         scenario = load_scenario(args.scenario, args.overrides)
     except ScenarioError as exc:
         return _fail(f"error: {exc}", 2)
-    out = Path(args.out) if args.out else Path("runs") / (Path(args.scenario).stem if args.scenario else "paper")
+    name = Path(args.scenario).stem if args.scenario else "paper"
+    out = Path(args.out) if args.out else Path("runs") / name
     if out.exists() and not out.is_dir():
         return _fail(f"error: --out {out}: exists and is not a directory", 2)
 

@@ -13,7 +13,8 @@ to :class:`telesurg.loop.ClosedLoop`.
 
 from __future__ import annotations
 
-from typing import Protocol, Sequence
+from collections.abc import Sequence
+from typing import Protocol
 
 import numpy as np
 

@@ -35,6 +35,20 @@ from telesurg.tissue import (
     UnilateralTissue,
 )
 
+#: Joint torque beyond which a step counts as diverged (N m). Checked every
+#: step, before MuJoCo sees the torque, so a blow-up is reported here rather
+#: than as MuJoCo's bad-control warning.
+MAX_TORQUE = 1e6
+
+
+class Diverged(RuntimeError):
+    """The run left its documented bounds; ``t`` is the sim time it was caught at."""
+
+    def __init__(self, t: float, reason: str) -> None:
+        super().__init__(f"run diverged at t = {t:.3f} s: {reason}")
+        self.t = t
+        self.reason = reason
+
 
 class Sample(NamedTuple):
     """Everything the loop computed at one step, as logged on /telesurg/state.
@@ -187,6 +201,11 @@ class ClosedLoop:
         tau_m = master.torque(qm, dqm, at_master)
         tau_s = slave.torque(qs, dqs, at_slave)
         q_delayed, tip_delayed = self.sync_delay.transmit((qm, (xm, ym)))
+        lim = MAX_TORQUE
+        # Chained comparisons are False for NaN too.
+        if not (-lim <= tau_m[0] <= lim and -lim <= tau_m[1] <= lim
+                and -lim <= tau_s[0] <= lim and -lim <= tau_s[1] <= lim):
+            raise Diverged(t, f"|tau| > {lim:g} N m or non-finite")
 
         ctrl = self._ctrl
         ctrl[cm1], ctrl[cm2] = tau_m

@@ -12,14 +12,14 @@ import json
 import math
 import sys
 import time
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Iterator
 
 import mujoco
 import numpy as np
 
-from telesurg.loop import ClosedLoop, Sample
+from telesurg.loop import MAX_TORQUE, ClosedLoop, Diverged, Sample
 from telesurg.mcaplog import StateLogWriter
 from telesurg.metrics import SETTLING_FRACTION, rms, settling_time
 from telesurg.model import Plant, build_plant, initial_data, warning_count, warning_names
@@ -31,17 +31,9 @@ MAX_JOINT_SPEED = 1000.0  # rad/s, |q'| of any joint
 MAX_THETA_HAT = 1e6  # |theta_hat| of any component
 
 __doc__ += f"""
-    |q| <= {MAX_JOINT_ANGLE:g} rad, |q'| <= {MAX_JOINT_SPEED:g} rad/s, |theta_hat| <= {MAX_THETA_HAT:g}.
+    |q| <= {MAX_JOINT_ANGLE:g} rad, |q'| <= {MAX_JOINT_SPEED:g} rad/s, |theta_hat| <= {MAX_THETA_HAT:g},
+    and |tau| <= {MAX_TORQUE:g} N m at every step.
 """
-
-
-class Diverged(RuntimeError):
-    """The run left the documented bounds; ``t`` is the sim time it was caught at."""
-
-    def __init__(self, t: float, reason: str) -> None:
-        super().__init__(f"run diverged at t = {t:.3f} s: {reason}")
-        self.t = t
-        self.reason = reason
 
 
 @contextlib.contextmanager
@@ -152,17 +144,17 @@ def simulate(
         writer = StateLogWriter(out / "run.mcap", scenario, plant.mjcf())
         files = {"log": str(out / "run.mcap"), "summary": str(out / "summary.json")}
     n = scenario.steps
+    dt = scenario.simulation.timestep
     times: list[float] = []
     errors: list[tuple[float, float]] = []
     last: Sample | None = None
     status, message = "ok", ""
     bar = _progress(n, progress)
     start = time.perf_counter()
-    k = 0
     try:
         with installed(loop):
             step = loop.step
-            for k in range(n):
+            for _ in range(n):
                 step(model, data)
                 s = loop.sample
                 if s is None:
@@ -181,16 +173,15 @@ def simulate(
                     raise Diverged(s.t, reason)
                 if bar is not None:
                     bar.update(scenario.log_every)
-            k = n
             if warning_count(data):
                 raise Diverged(data.time, "MuJoCo warning " + ", ".join(warning_names(data)))
     except Diverged as exc:
         status, message = "diverged", str(exc)
     except KeyboardInterrupt:
-        status, message = "interrupted", f"run interrupted at t = {k * scenario.simulation.timestep:.3f} s"
+        status, message = "interrupted", f"run interrupted at t = {loop.step_index * dt:.3f} s"
         raise
     except Exception as exc:
-        status, message = "failed", f"run failed at t = {k * scenario.simulation.timestep:.3f} s: {exc}"
+        status, message = "failed", f"run failed at t = {loop.step_index * dt:.3f} s: {exc}"
         raise
     finally:
         wall = time.perf_counter() - start
@@ -199,7 +190,8 @@ def simulate(
         if writer is not None:
             writer.close()
         result = RunResult(
-            scenario, k, wall, np.asarray(times), np.asarray(errors, dtype=float).reshape(-1, 2),
+            scenario, loop.step_index, wall, np.asarray(times),
+            np.asarray(errors, dtype=float).reshape(-1, 2),
             np.asarray(last.theta_hat_master if last else scenario.controller.theta_hat0),
             np.asarray(last.theta_hat_slave if last else scenario.controller.theta_hat0),
             status, message, files)

@@ -1,0 +1,35 @@
+import mujoco
+import pytest
+
+from telesurg.model import build_plant
+from telesurg.scenario import Scenario, load_scenario
+
+
+@pytest.fixture(autouse=True)
+def no_control_callback_leaks():
+    """mjcb_control is process-global: every test must leave it uninstalled."""
+    assert mujoco.get_mjcb_control() is None
+    yield
+    installed = mujoco.get_mjcb_control()
+    mujoco.set_mjcb_control(None)
+    assert installed is None, "a test left mjcb_control installed"
+
+
+@pytest.fixture(scope="session")
+def paper() -> Scenario:
+    return Scenario()
+
+
+@pytest.fixture(scope="session")
+def odd_arms() -> Scenario:
+    """A plant unlike the paper's on both sides, to catch constants baked into the code."""
+    return load_scenario(None, [
+        "master.m1=1.7", "master.m2=3.1", "master.l1=0.45", "master.l2=0.6",
+        "slave.m1=2.9", "slave.m2=1.3", "slave.l1=0.55", "slave.l2=0.35",
+        "simulation.gravity=9.5",
+    ])
+
+
+@pytest.fixture(scope="session")
+def odd_plant(odd_arms):
+    return build_plant(odd_arms)

@@ -1,0 +1,139 @@
+"""The MCAP log: real files written with mcap's writer, read back with its readers."""
+
+import json
+import shutil
+import subprocess
+import sys
+
+import mujoco
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+
+from telesurg import __version__
+from telesurg.mcaplog import (
+    MODEL_ATTACHMENT,
+    STATE_SCHEMA,
+    STATE_SCHEMA_NAME,
+    STATE_TOPIC,
+    LogError,
+    read_state_log,
+)
+from telesurg.runner import simulate
+from telesurg.scenario import load_scenario
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("run")
+    scenario = load_scenario(None, ["simulation.duration=2", "channel.forward_delay=0.2"])
+    simulate(scenario, out, progress=False)
+    return out, scenario
+
+
+def check_against_schema(value, schema):
+    """A small JSON-schema check for the subset STATE_SCHEMA uses."""
+    kind = schema["type"]
+    if kind == "object":
+        assert isinstance(value, dict)
+        assert set(value) == set(schema["properties"])
+        assert set(schema["required"]) <= set(value)
+        for key, sub in schema["properties"].items():
+            check_against_schema(value[key], sub)
+    elif kind == "array":
+        assert isinstance(value, list) and schema["minItems"] <= len(value) <= schema["maxItems"]
+        for item in value:
+            check_against_schema(item, schema["items"])
+    else:
+        assert kind == "number" and isinstance(value, float)
+
+
+def test_every_message_matches_the_schema_at_the_log_rate(run_dir):
+    out, scenario = run_dir
+    with open(out / "run.mcap", "rb") as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        schema = next(iter(summary.schemas.values()))
+        assert (schema.name, schema.encoding) == (STATE_SCHEMA_NAME, "jsonschema")
+        assert json.loads(schema.data) == STATE_SCHEMA
+        channel = next(iter(summary.channels.values()))
+        assert (channel.topic, channel.message_encoding) == (STATE_TOPIC, "json")
+        stamps = []
+        for _, _, message in reader.iter_messages(topics=[STATE_TOPIC]):
+            body = json.loads(message.data)
+            check_against_schema(body, STATE_SCHEMA)
+            assert message.log_time == round(body["t"] * 1e9)  # log_time = sim time
+            stamps.append(message.log_time)
+    assert len(stamps) == 200  # 2 s at 100 Hz
+    np.testing.assert_array_equal(np.diff(stamps), 10_000_000)
+
+
+def test_metadata_and_model_attachment(run_dir):
+    out, scenario = run_dir
+    log = read_state_log(out)
+    assert log.scenario() == scenario
+    assert log.metadata["versions"]["telesurg"] == __version__
+    assert log.metadata["versions"]["mujoco"] == mujoco.__version__
+    model = mujoco.MjModel.from_xml_string(log.attachments[MODEL_ATTACHMENT].decode())
+    assert (model.nq, model.nu) == (5, 5)
+    with open(out / "run.mcap", "rb") as f:
+        reader = make_reader(f)
+        assert {m.name for m in reader.iter_metadata()} == {"scenario", "versions"}
+        assert [a.name for a in reader.iter_attachments()] == [MODEL_ATTACHMENT]
+
+
+def test_read_back_in_python_as_documented(run_dir):
+    out, _ = run_dir
+    log = read_state_log(out / "run.mcap")
+    assert log["slave.q"].shape == (200, 2) and log["master.theta_hat"].shape == (200, 3)
+    np.testing.assert_allclose(log.t[:3], [0.0, 0.01, 0.02])
+
+
+def test_truncated_log_keeps_its_finished_chunks(run_dir, tmp_path):
+    out, _ = run_dir
+    data = (out / "run.mcap").read_bytes()
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[: len(data) - 200])  # loses the summary and footer
+    assert len(read_state_log(cut).t) == 200
+    with pytest.raises(LogError, match="not a readable telesurg MCAP log"):
+        (tmp_path / "junk.mcap").write_bytes(b"not an mcap file at all")
+        read_state_log(tmp_path / "junk.mcap")
+    with pytest.raises(LogError, match="no such log file"):
+        read_state_log(tmp_path / "absent")
+
+
+def test_wrong_schema_is_named(tmp_path):
+    from mcap.writer import Writer
+
+    path = tmp_path / "other.mcap"
+    with open(path, "wb") as f:
+        w = Writer(f)
+        w.start()
+        sid = w.register_schema("other.Thing", "jsonschema", b"{}")
+        cid = w.register_channel(STATE_TOPIC, "json", sid)
+        w.add_message(cid, 0, b"{}", 0)
+        w.finish()
+    with pytest.raises(LogError, match="has schema 'other.Thing', expected 'telesurg.State'"):
+        read_state_log(path)
+
+
+def test_cli_run_writes_the_files_and_says_where(tmp_path):
+    out = tmp_path / "cli"
+    proc = subprocess.run([sys.executable, "-m", "telesurg", "run", "--set", "simulation.duration=1",
+                           "--out", str(out)], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert f"wrote {out / 'run.mcap'} and {out / 'summary.json'}" in proc.stdout
+    assert "\r" not in proc.stderr  # no progress bar off a terminal
+    assert json.loads((out / "summary.json").read_text())["steps"] == 1000
+
+
+@pytest.mark.skipif(shutil.which("telesurg") is None, reason="console script not installed")
+def test_console_script_diverging_run_exits_1_with_readable_log(tmp_path):
+    out = tmp_path / "div"
+    proc = subprocess.run(["telesurg", "run", "--set", "controller.coupling_gain=5000",
+                           "--set", "simulation.timestep=0.005", "--out", str(out)],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 1
+    assert "diverged at t =" in proc.stderr and "Traceback" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert len(read_state_log(out).t) > 0
