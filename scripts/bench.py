@@ -31,7 +31,16 @@ def raw_steps_per_second(plant, steps: int) -> float:
     return steps / (time.perf_counter() - start)
 
 
-def loop_steps_per_second(plant, scenario, out_dir: str) -> float:
+def empty_callback_steps_per_second(plant, steps: int) -> float:
+    """mj_step with a do-nothing mjcb_control: the price of the Python callback itself."""
+    mujoco.set_mjcb_control(lambda m, d: None)
+    try:
+        return raw_steps_per_second(plant, steps)
+    finally:
+        mujoco.set_mjcb_control(None)
+
+
+def loop_steps_per_second(plant, scenario, out_dir: str | None) -> float:
     result = simulate(scenario, out_dir, progress=False, plant=plant)
     if result.status != "ok":
         raise SystemExit(f"bench: closed loop did not finish: {result.message}")
@@ -46,16 +55,21 @@ def main() -> None:
     scenario = load_scenario(None, [f"simulation.duration={args.duration}"])
     plant = build_plant(scenario)
     dt = scenario.simulation.timestep
-    raw, loop = [], []
+    raw, empty, bare, loop = [], [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         for _ in range(args.trials):
             raw.append(raw_steps_per_second(plant, scenario.steps))
+            empty.append(empty_callback_steps_per_second(plant, scenario.steps))
+            bare.append(loop_steps_per_second(plant, scenario, None))
             loop.append(loop_steps_per_second(plant, scenario, tmp))
     raw_sps, loop_sps = statistics.median(raw), statistics.median(loop)
     print(f"model: nq={plant.model.nq} nu={plant.model.nu}, dt = {dt * 1e3:g} ms, "
           f"{scenario.steps} steps x {args.trials} trials (medians)")
-    print(f"raw mj_step:               {raw_sps:12,.0f} steps/s  ({1e6 / raw_sps:6.2f} us/step)")
-    print(f"closed loop + MCAP 100 Hz: {loop_sps:12,.0f} steps/s  ({1e6 / loop_sps:6.2f} us/step)")
+    for name, sps in (("raw mj_step", raw_sps), ("mj_step + empty mjcb_control", statistics.median(empty)),
+                      ("closed loop, no log", statistics.median(bare)),
+                      ("closed loop + MCAP 100 Hz", loop_sps)):
+        print(f"{name + ':':30s} {sps:10,.0f} steps/s  ({1e6 / sps:6.2f} us/step, "
+              f"{raw_sps / sps:4.2f}x raw)")
     print(f"closed-loop step cost / raw mj_step: {raw_sps / loop_sps:.2f}x   (target <= 5x)")
     print(f"closed-loop real-time factor: {loop_sps * dt:.0f}x   (target >= 100x)")
 

@@ -28,6 +28,11 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
                      help="override one scenario key (repeatable), e.g. --set channel.forward_delay=0.5")
     run.add_argument("--out", help="output directory (default: runs/<scenario name>)")
+    show = sub.add_parser("scenario", help="print a resolved scenario as TOML",
+                          description="Print the resolved scenario (defaults, file, overrides) as TOML.")
+    show.add_argument("scenario", nargs="?", help="scenario TOML file (default: the paper's)")
+    show.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE")
+    show.add_argument("--reference", action="store_true", help="print the key reference table instead")
     bar = run.add_mutually_exclusive_group()
     bar.add_argument("--progress", dest="progress", action="store_true", default=None,
                      help="show a progress bar even when not on a terminal")
@@ -73,10 +78,25 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _scenario(args: argparse.Namespace) -> int:
+    from telesurg.scenario import ScenarioError, load_scenario, reference_table
+
+    if args.reference:
+        print(reference_table())
+        return 0
+    try:
+        print(load_scenario(args.scenario, args.overrides).to_toml(), end="")
+    except ScenarioError as exc:
+        return _fail(f"error: {exc}", 2)
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     if args.command == "run":
         return _run(args)
+    if args.command == "scenario":
+        return _scenario(args)
     raise AssertionError(args.command)
 
 

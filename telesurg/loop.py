@@ -111,6 +111,7 @@ class ClosedLoop:
         self._ctrl: memoryview | None = None  # flat views of data.ctrl, data.xfrc_applied
         self._xfrc: memoryview | None = None
         self._addresses: tuple = ()
+        self._methods: tuple = ()
 
     @classmethod
     def from_scenario(cls, plant: Plant, scenario: Scenario) -> ClosedLoop:
@@ -152,13 +153,12 @@ class ClosedLoop:
 
     def __call__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         self.calls += 1
-        if not self._armed:
-            return  # later RK4 stage of the same step: outputs are held
-        self._armed = False
-        try:
-            self._sample(data)
-        except BaseException as exc:  # re-raised by step(): exceptions must not cross C
-            self.error = exc
+        if self._armed:  # else: a later RK4 stage of the same step, outputs held
+            self._armed = False
+            try:
+                self._sample(data)
+            except BaseException as exc:  # re-raised by step(): exceptions must not cross C
+                self.error = exc
 
     def _bind(self, data: mujoco.MjData) -> None:
         # Element writes through memoryviews cost a tenth of NumPy's setitem,
@@ -173,6 +173,12 @@ class ClosedLoop:
         self._addresses = (
             *am.qpos, *am.qvel, *as_.qpos, *as_.qvel, *am.ctrl, *as_.ctrl, p.tissue_ctrl,
             6 * am.tip_body, 6 * as_.tip_body, 6 * p.tissue_body, *am.lengths, *as_.lengths)
+        # Bound methods, looked up once: a method look-up per call costs more
+        # than most of the arithmetic it runs.
+        self._methods = (
+            self.operator.force, self.tissue.force, self.tissue.surface_height,
+            self.master.message, self.slave.message, self.master.torque, self.slave.torque,
+            self.forward.transmit, self.backward.transmit, self.sync_delay.transmit)
 
     def _sample(self, data: mujoco.MjData) -> None:
         if data is not self._bound_to:
@@ -187,20 +193,22 @@ class ClosedLoop:
         qs = (qpos[ps1], qpos[ps2])
         dqs = (qvel[vs1], qvel[vs2])
 
+        (operator_force, tissue_force, surface_height, master_message, slave_message,
+         master_torque, slave_torque, forward, backward, sync_delay) = self._methods
+
         xm, ym, vxm, vym = tip_terms(qm[0], qm[1], dqm[0], dqm[1], l1m, l2m)
         xs, ys, vxs, vys = tip_terms(qs[0], qs[1], dqs[0], dqs[1], l1s, l2s)
-        f_h = self.operator.force(t, (xm, ym), (vxm, vym))
-        f_e = self.tissue.force(t, (xs, ys), (vxs, vys))
+        f_h = operator_force(t, (xm, ym), (vxm, vym))
+        f_e = tissue_force(t, (xs, ys), (vxs, vys))
 
-        master, slave = self.master, self.slave
-        at_slave = self.forward.transmit(master.message(qm, dqm))
-        at_master = self.backward.transmit(slave.message(qs, dqs))
+        at_slave = forward(master_message(qm, dqm))
+        at_master = backward(slave_message(qs, dqs))
         logged = k % self.log_every == 0
-        theta_m = master.theta_hat  # theta_hat(k), before torque() advances it
-        theta_s = slave.theta_hat
-        tau_m = master.torque(qm, dqm, at_master)
-        tau_s = slave.torque(qs, dqs, at_slave)
-        q_delayed, tip_delayed = self.sync_delay.transmit((qm, (xm, ym)))
+        theta_m = self.master.theta_hat  # theta_hat(k), before torque() advances it
+        theta_s = self.slave.theta_hat
+        tau_m = master_torque(qm, dqm, at_master)
+        tau_s = slave_torque(qs, dqs, at_slave)
+        q_delayed, tip_delayed = sync_delay((qm, (xm, ym)))
         lim = MAX_TORQUE
         # Chained comparisons are False for NaN too.
         if not (-lim <= tau_m[0] <= lim and -lim <= tau_m[1] <= lim
@@ -210,7 +218,7 @@ class ClosedLoop:
         ctrl = self._ctrl
         ctrl[cm1], ctrl[cm2] = tau_m
         ctrl[cs1], ctrl[cs2] = tau_s
-        height = self.tissue.surface_height(t)
+        height = surface_height(t)
         if k == 0:
             self._tissue_rest = height
         ctrl[ct] = height - self._tissue_rest

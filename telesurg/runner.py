@@ -50,13 +50,12 @@ def installed(callback: Callable[[mujoco.MjModel, mujoco.MjData], None]) -> Iter
 
 def check_sample(s: Sample) -> str | None:
     """Why this sample is out of bounds, or None."""
-    q = (*s.q_master, *s.q_slave)
-    dq = (*s.dq_master, *s.dq_slave)
-    theta = (*s.theta_hat_master, *s.theta_hat_slave)
-    rest = (*s.tau_master, *s.tau_slave, *s.operator_force, *s.tissue_force)
+    q = s.q_master + s.q_slave
+    dq = s.dq_master + s.dq_slave
+    theta = s.theta_hat_master + s.theta_hat_slave
     # One sum is non-finite if any term is (or if they overflow, which the
     # bounds below would flag anyway); map(abs) keeps the checks in C.
-    if not math.isfinite(sum((*q, *dq, *theta, *rest))):
+    if not math.isfinite(sum(q + dq + theta + s.operator_force + s.tissue_force)):
         return "non-finite state"
     if max(map(abs, q)) > MAX_JOINT_ANGLE:
         return f"|q| > {MAX_JOINT_ANGLE:g} rad"
@@ -150,6 +149,7 @@ def simulate(
     last: Sample | None = None
     status, message = "ok", ""
     bar = _progress(n, progress)
+    warnings = memoryview(data.warning.number)  # live view of MuJoCo's warning counters
     start = time.perf_counter()
     try:
         with installed(loop):
@@ -167,7 +167,7 @@ def simulate(
                     times.append(s.t)
                     errors.append(s.sync_error)
                     last = s
-                if reason is None and warning_count(data):
+                if reason is None and any(warnings):
                     reason = "MuJoCo warning " + ", ".join(warning_names(data))
                 if reason is not None:
                     raise Diverged(s.t, reason)

@@ -81,7 +81,7 @@ class OperatorConfig:
 
 @dataclass(frozen=True)
 class TissueConfig:
-    contact: Contact = _spec("attached", "", doc="attached (paper) or unilateral")
+    contact: Contact = _spec("attached", "", doc="contact model, attached is the paper's")
     stiffness: float = _spec(100.76, "N/m", ge=0.0, doc="beta")
     damping: float = _spec(30.76, "N s/m", ge=0.0, doc="alpha")
     relaxation_time: float = _spec(0.06, "s", gt=0.0, doc="gamma")
@@ -285,6 +285,14 @@ def reference_rows() -> list[tuple[str, str, str, str, str]]:
             default = json.dumps(_plain(getattr(cfg, f.name)))
             doc = f.metadata["doc"]
             if get_origin(hints[f.name]) is Literal:
-                doc += " (" + " | ".join(f'"{a}"' for a in get_args(hints[f.name])) + ")"
+                doc += ": " + ", ".join(f'"{a}"' for a in get_args(hints[f.name]))
             rows.append((section.name, _toml_key(f.name), default, f.metadata["unit"], doc))
     return rows
+
+
+def reference_table() -> str:
+    """The README's scenario reference, as a Markdown table."""
+    lines = ["| key | default | unit | meaning |", "|---|---|---|---|"]
+    for section, key, default, unit, doc in reference_rows():
+        lines.append(f"| `{section}.{key}` | `{default}` | {unit} | {doc} |")
+    return "\n".join(lines)

@@ -117,3 +117,12 @@ def test_cli_refuses_bad_input_with_exit_2_and_one_line(tmp_path, args):
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in proc.stderr
     assert not (tmp_path / "o").exists()  # nothing ran
+
+
+def test_readme_documents_every_key_as_the_code_defines_it():
+    from pathlib import Path
+
+    from telesurg.scenario import reference_table
+
+    readme = Path(__file__).resolve().parent.parent / "README.md"
+    assert reference_table() in readme.read_text()
