@@ -45,6 +45,11 @@ def _fail(message: str, status: int) -> int:
     return status
 
 
+def _log_note(out: Path) -> str:
+    log = out / "run.mcap"
+    return f"; log up to then: {log}" if log.is_file() else "; no log was written"
+
+
 def _run(args: argparse.Namespace) -> int:
     from telesurg.scenario import ScenarioError, load_scenario
 
@@ -62,9 +67,9 @@ def _run(args: argparse.Namespace) -> int:
     try:
         result = simulate(scenario, out, progress=args.progress)
     except KeyboardInterrupt:
-        return _fail(f"run interrupted; its log is {out / 'run.mcap'}", 130)
+        return _fail(f"run interrupted{_log_note(out)}", 130)
     except Exception as exc:  # a bug or a broken model: say so in one line, keep the log
-        return _fail(f"run failed: {type(exc).__name__}: {exc}; log up to then: {out / 'run.mcap'}", 1)
+        return _fail(f"run failed: {type(exc).__name__}: {exc}{_log_note(out)}", 1)
     summary = result.summary()
     if result.status != "ok":
         return _fail(f"{result.message}; log up to then: {result.files['log']}", 1)

@@ -8,7 +8,6 @@ compiling, so the true plant can differ from what the controller believes.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 
 import mujoco
@@ -28,14 +27,10 @@ INTEGRATORS = {
 
 
 def models_dir() -> Path:
-    """The MJCF folder: installed as package data, or models/ in a checkout."""
-    try:
-        path = Path(str(resources.files("telesurg.models")))
-        if (path / "scene.xml").is_file():
-            return path
-    except ModuleNotFoundError:
-        pass
-    return Path(__file__).resolve().parent.parent / "models"
+    """The MJCF folder: telesurg/models once installed, models/ in a checkout."""
+    here = Path(__file__).resolve().parent
+    installed = here / "models"
+    return installed if (installed / "scene.xml").is_file() else here.parent / "models"
 
 
 def scene_path() -> Path:
