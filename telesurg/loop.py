@@ -17,6 +17,7 @@ Per-step order (all quantities at t_k, outputs held over [t_k, t_k+1)):
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import mujoco
@@ -72,8 +73,11 @@ class Sample(NamedTuple):
     operator_force: tuple[float, float]  # F_h, N
     tissue_force: tuple[float, float]  # F_e, N (the slave feels -F_e)
     sync_error: tuple[float, float]  # q_master(t - T_f) - q_slave(t), rad
-    tissue_height: float  # m, tissue joint displacement target (drawing)
+    tissue_height: float  # m, drawn tissue surface height in the slave's plane
     remote_tip: tuple[float, float]  # master tip as the slave receives it (T_f late)
+    qpos: tuple[float, ...]  # every joint of the model at t_k (model order)
+    tissue_position: tuple[float, float, float]  # world, m
+    tissue_quaternion: tuple[float, float, float, float]  # world, MuJoCo order w, x, y, z
 
 
 class ClosedLoop:
@@ -90,7 +94,7 @@ class ClosedLoop:
         tissue: TissueModel,
         sync_delay: Channel,
         timestep: float,
-        log_every: int = 1,
+        sample_every: int = 1,
     ) -> None:
         self.plant = plant
         self.master, self.slave = master, slave
@@ -98,10 +102,10 @@ class ClosedLoop:
         self.operator, self.tissue = operator, tissue
         self.sync_delay = sync_delay
         self.dt = timestep
-        self.log_every = log_every
+        self.sample_every = sample_every
         self.step_index = 0  # steps sampled so far
         self.calls = 0  # mjcb_control invocations (RK4: several per step)
-        self.sample: Sample | None = None  # set on logged steps
+        self.sample: Sample | None = None  # set every sample_every steps
         self.error: BaseException | None = None
         self._armed = False
         self._tissue_rest = 0.0  # drawn surface height at t = 0
@@ -139,7 +143,7 @@ class ClosedLoop:
         forward = scenario.delay_steps("forward")
         return cls(plant, side("master"), side("slave"), DelayLine(forward),
                    DelayLine(scenario.delay_steps("backward")), operator, tissue,
-                   DelayLine(forward), dt, scenario.log_every)
+                   DelayLine(forward), dt, math.gcd(scenario.log_every, scenario.pose_every))
 
     def step(self, model: mujoco.MjModel, data: mujoco.MjData, _mj_step=mujoco.mj_step) -> None:
         """One physics step with this loop sampling once at its start."""
@@ -203,7 +207,7 @@ class ClosedLoop:
 
         at_slave = forward(master_message(qm, dqm))
         at_master = backward(slave_message(qs, dqs))
-        logged = k % self.log_every == 0
+        logged = k % self.sample_every == 0
         theta_m = self.master.theta_hat  # theta_hat(k), before torque() advances it
         theta_s = self.slave.theta_hat
         tau_m = master_torque(qm, dqm, at_master)
@@ -232,5 +236,7 @@ class ClosedLoop:
         if logged:
             self.sample = Sample(
                 k, t, qm, dqm, tau_m, theta_m, (xm, ym), qs, dqs, tau_s, theta_s, (xs, ys),
-                f_h, f_e, (q_delayed[0] - qs[0], q_delayed[1] - qs[1]), height, tip_delayed)
+                f_h, f_e, (q_delayed[0] - qs[0], q_delayed[1] - qs[1]), height, tip_delayed,
+                tuple(qpos), tuple(data.xpos[self.plant.tissue_body].tolist()),
+                tuple(data.xquat[self.plant.tissue_body].tolist()))
         self.step_index = k + 1

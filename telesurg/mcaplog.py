@@ -29,6 +29,8 @@ from telesurg.scenario import Scenario
 
 STATE_TOPIC = "/telesurg/state"
 STATE_SCHEMA_NAME = "telesurg.State"
+POSE_TOPIC = "/telesurg/pose"
+POSE_SCHEMA_NAME = "telesurg.Pose"
 MODEL_ATTACHMENT = "model.xml"
 
 
@@ -65,6 +67,22 @@ STATE_SCHEMA = {
 }
 
 
+POSE_SCHEMA = {
+    "$schema": "https://json-schema.org/draft/2020-12/schema",
+    "title": POSE_SCHEMA_NAME,
+    "description": "What a replay needs: every joint of the model attached as model.xml",
+    "type": "object",
+    "properties": {
+        "t": {"type": "number", "description": "sim time, s"},
+        "qpos": {"type": "array", "items": {"type": "number"},
+                 "description": "MjData.qpos of model.xml at t (rad for hinges, m for slides)"},
+        "tissue_position": _vec(3, "tissue body position in the world, m"),
+        "tissue_quaternion": _vec(4, "tissue body orientation in the world, w x y z (MuJoCo order)"),
+    },
+    "required": ["t", "qpos", "tissue_position", "tissue_quaternion"],
+}
+
+
 class LogError(RuntimeError):
     """A log file that cannot be read as a telesurg run."""
 
@@ -89,6 +107,11 @@ def sample_message(s: Sample) -> dict[str, Any]:
         "tissue_force": s.tissue_force,
         "sync_error": s.sync_error,
     }
+
+
+def pose_message(s: Sample) -> dict[str, Any]:
+    return {"t": s.t, "qpos": s.qpos, "tissue_position": s.tissue_position,
+            "tissue_quaternion": s.tissue_quaternion}
 
 
 def encode_sample(s: Sample) -> bytes:
@@ -120,6 +143,11 @@ class StateLogWriter:
             STATE_TOPIC, message_encoding="json", context=self.context,
             schema=foxglove.Schema(name=STATE_SCHEMA_NAME, encoding="jsonschema",
                                    data=json.dumps(STATE_SCHEMA).encode()))
+        self._pose = foxglove.Channel(
+            POSE_TOPIC, message_encoding="json", context=self.context,
+            schema=foxglove.Schema(name=POSE_SCHEMA_NAME, encoding="jsonschema",
+                                   data=json.dumps(POSE_SCHEMA).encode()))
+        self._log_every, self._pose_every = scenario.log_every, scenario.pose_every
         self._writer.write_metadata("scenario", {"toml": scenario.to_toml(), "json": scenario.to_json()})
         self._writer.write_metadata("versions", versions())
         self._writer.attach(log_time=0, create_time=0, name=MODEL_ATTACHMENT,
@@ -128,8 +156,13 @@ class StateLogWriter:
         self._closed = False
 
     def write(self, sample: Sample) -> None:
-        self._state.log(encode_sample(sample), log_time=round(sample.t * 1e9))
-        self.messages += 1
+        """Log what this step owes: /telesurg/state and/or /telesurg/pose."""
+        stamp = round(sample.t * 1e9)
+        if sample.step % self._log_every == 0:
+            self._state.log(encode_sample(sample), log_time=stamp)
+            self.messages += 1
+        if sample.step % self._pose_every == 0:
+            self._pose.log(orjson.dumps(pose_message(sample)), log_time=stamp)
 
     def flush(self) -> None:
         """End the current chunk and write it out: what a crash can no longer lose."""
@@ -139,6 +172,7 @@ class StateLogWriter:
         if not self._closed:
             self._closed = True
             self._state.close()
+            self._pose.close()
             self._writer.close()
 
     def __enter__(self) -> StateLogWriter:

@@ -144,6 +144,7 @@ def simulate(
         files = {"log": str(out / "run.mcap"), "summary": str(out / "summary.json")}
     n = scenario.steps
     dt = scenario.simulation.timestep
+    log_every = scenario.log_every
     times: list[float] = []
     errors: list[tuple[float, float]] = []
     last: Sample | None = None
@@ -164,15 +165,16 @@ def simulate(
                 if reason is None or reason != "non-finite state":
                     if writer is not None:
                         writer.write(s)
-                    times.append(s.t)
-                    errors.append(s.sync_error)
-                    last = s
+                    if s.step % log_every == 0:
+                        times.append(s.t)
+                        errors.append(s.sync_error)
+                        last = s
                 if reason is None and any(warnings):
                     reason = "MuJoCo warning " + ", ".join(warning_names(data))
                 if reason is not None:
                     raise Diverged(s.t, reason)
                 if bar is not None:
-                    bar.update(scenario.log_every)
+                    bar.update(loop.sample_every)
             if warning_count(data):
                 raise Diverged(data.time, "MuJoCo warning " + ", ".join(warning_names(data)))
     except Diverged as exc:

@@ -40,6 +40,7 @@ class SimulationConfig:
     timestep: float = _spec(0.001, "s", gt=0.0, le=0.1, doc="physics step")
     integrator: Integrator = _spec("euler", "", doc="MuJoCo integrator")
     log_rate: float = _spec(100.0, "Hz", gt=0.0, doc="rate of /telesurg/state")
+    pose_rate: float = _spec(100.0, "Hz", gt=0.0, doc="rate of /telesurg/pose (replay and video)")
     gravity: float = _spec(9.81, "m/s^2", ge=0.0, doc="gravity, pointing down")
 
 
@@ -112,6 +113,11 @@ class Scenario:
     def log_every(self) -> int:
         """Physics steps between two /telesurg/state messages."""
         return round(1.0 / (self.simulation.log_rate * self.simulation.timestep))
+
+    @property
+    def pose_every(self) -> int:
+        """Physics steps between two /telesurg/pose messages."""
+        return round(1.0 / (self.simulation.pose_rate * self.simulation.timestep))
 
     def delay_steps(self, which: Literal["forward", "backward"]) -> int:
         return round(getattr(self.channel, f"{which}_delay") / self.simulation.timestep)
@@ -217,10 +223,11 @@ def _check_consistency(s: Scenario) -> None:
     _check_whole_steps("simulation.duration", s.simulation.duration, dt)
     _check_whole_steps("channel.forward_delay", s.channel.forward_delay, dt)
     _check_whole_steps("channel.backward_delay", s.channel.backward_delay, dt)
-    if s.simulation.log_rate * dt > 1.0 + 1e-12:
-        raise ScenarioError(
-            f"simulation.log_rate = {s.simulation.log_rate!r}: must be <= 1/timestep = {1 / dt:g} Hz")
-    _check_whole_steps("simulation.log_rate (as its period 1/log_rate)", 1.0 / s.simulation.log_rate, dt)
+    for key in ("log_rate", "pose_rate"):
+        rate = getattr(s.simulation, key)
+        if rate * dt > 1.0 + 1e-12:
+            raise ScenarioError(f"simulation.{key} = {rate!r}: must be <= 1/timestep = {1 / dt:g} Hz")
+        _check_whole_steps(f"simulation.{key} (as its period 1/{key})", 1.0 / rate, dt)
 
 
 def scenario_from_dict(data: Mapping[str, Any]) -> Scenario:

@@ -137,3 +137,35 @@ def test_console_script_diverging_run_exits_1_with_readable_log(tmp_path):
     assert "diverged at t =" in proc.stderr and "Traceback" not in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
     assert len(read_state_log(out).t) > 0
+
+
+def test_pose_topic_holds_what_a_replay_needs(tmp_path):
+    from telesurg.mcaplog import POSE_SCHEMA_NAME, POSE_TOPIC
+
+    scenario = load_scenario(None, ["simulation.duration=1", "simulation.pose_rate=50",
+                                    "simulation.log_rate=20"])
+    simulate(scenario, tmp_path, progress=False)
+    poses, states = [], {}
+    with open(tmp_path / "run.mcap", "rb") as f:
+        for schema, channel, message in make_reader(f).iter_messages():
+            body = json.loads(message.data)
+            if channel.topic == POSE_TOPIC:
+                assert schema.name == POSE_SCHEMA_NAME
+                poses.append(body)
+            else:
+                states[body["t"]] = body
+    assert len(poses) == 50 and len(states) == 20
+    model = mujoco.MjModel.from_xml_string(read_state_log(tmp_path).attachments[MODEL_ATTACHMENT].decode())
+    data = mujoco.MjData(model)
+    for pose in poses:
+        assert len(pose["qpos"]) == model.nq
+        if pose["t"] in states:  # the same step: the same joint angles
+            assert pose["qpos"][0:2] == states[pose["t"]]["master"]["q"]
+            assert pose["qpos"][2:4] == states[pose["t"]]["slave"]["q"]
+        data.qpos[:] = pose["qpos"]
+        mujoco.mj_kinematics(model, data)
+        # MuJoCo's XML writer prints 6 significant digits: on body positions
+        # of order 1 m, the attached model places the tissue to within 5e-6 m.
+        np.testing.assert_allclose(data.xpos[model.body("tissue").id], pose["tissue_position"],
+                                   rtol=0, atol=5e-6)
+        np.testing.assert_allclose(data.xquat[model.body("tissue").id], pose["tissue_quaternion"], atol=1e-12)
