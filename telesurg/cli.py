@@ -37,6 +37,17 @@ def _parser() -> argparse.ArgumentParser:
     bar.add_argument("--progress", dest="progress", action="store_true", default=None,
                      help="show a progress bar even when not on a terminal")
     bar.add_argument("--no-progress", dest="progress", action="store_false")
+    report = sub.add_parser("report", help="draw the paper's figures and measure its claims from a log",
+                            description="Figures 4-9, tip paths, tissue hysteresis and report.md, "
+                                        "from a run's MCAP log alone.")
+    report.add_argument("run", help="run directory or .mcap file")
+    report.add_argument("--out", help="output directory (default: RUN's directory/report)")
+    report.add_argument("--format", choices=("png", "svg", "pdf"), default="png")
+    repro = sub.add_parser("reproduce", help="run the paper's experiment and report every claim",
+                           description="Run the paper scenario and the delay sweep 0-2 s, then write "
+                                       "the figures and report.md with a verdict per claim.")
+    repro.add_argument("--out", default="reproduction", help="output directory (default: reproduction)")
+    repro.add_argument("--format", choices=("png", "svg", "pdf"), default="png")
     return parser
 
 
@@ -96,12 +107,40 @@ def _scenario(args: argparse.Namespace) -> int:
     return 0
 
 
+def _report(args: argparse.Namespace) -> int:
+    from telesurg.mcaplog import LogError, resolve_log_path
+    from telesurg.report import report_run
+
+    try:
+        log_path = resolve_log_path(args.run)
+        out = Path(args.out) if args.out else log_path.parent / "report"
+        result = report_run(log_path, out, args.format)
+    except LogError as exc:
+        return _fail(f"error: {exc}", 2)
+    print(f"wrote {len(result.figures)} figures and {result.markdown_path}")
+    return 0
+
+
+def _reproduce(args: argparse.Namespace) -> int:
+    from telesurg.report import reproduce
+
+    result = reproduce(args.out, args.format, progress=None)
+    for claim in result.claims:
+        print(f"{claim.verdict:8s} {claim.claim}: {claim.measured}")
+    print(f"wrote {len(result.figures)} figures and {result.markdown_path}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     if args.command == "run":
         return _run(args)
     if args.command == "scenario":
         return _scenario(args)
+    if args.command == "report":
+        return _report(args)
+    if args.command == "reproduce":
+        return _reproduce(args)
     raise AssertionError(args.command)
 
 

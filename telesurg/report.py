@@ -1,0 +1,280 @@
+"""The paper's Section 6 claims, each measured on a run's log and given a verdict.
+
+Measures (defined once here, quoted in report.md):
+
+- TRACKING: the settling time of max_j |e_j(t)|, e = q_m(t - T_f) - q_s(t),
+  to 5% of max_j |e_j(0)|: the earliest logged t after which it stays below.
+- CONVERGENCE: max over the final 5 s of max_j |e_j| divided by max_j |e_j(0)|;
+  "converges towards zero" when below 1%.
+- VELOCITY TRACKING: the settling time of the velocity error
+  q_m'(t - T_f) - q_s'(t) to 5% of its peak (both arms start at rest).
+- TRANSPARENCY: over the final 5 s, mean |f_h1 - f_c1| divided by
+  mean (|f_h1| + |f_c1|) / 2; "converge to each other" when below 10%.
+- PARAMETER SETTLING: the earliest t after which |theta_hat'| <= 1% of
+  |theta_hat| per second at every logged sample, for each side; "about 2 s"
+  when within [1, 3] s.
+- STATE NORM: |X(t)|, X = [q_m, q_s, q_m', q_s', e_m, e_s] with
+  e_m = q_s(t - T_b) - q_m(t), e_s = q_m(t - T_f) - q_s(t) (NOTES.md, eq. 11);
+  the peak is its max over the run, the ultimate sup its max over the final 5 s.
+
+Everything is computed from the MCAP log; nothing here runs the simulator
+except :func:`reproduce`, which runs the scenarios and then reads their logs
+like any other.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from telesurg.dynamics import theta_from_masses
+from telesurg.figures import FIGURES, Format, draw_delay_sweep, draw_figures, velocity_error
+from telesurg.mcaplog import StateLog, read_state_log
+from telesurg.metrics import (
+    ULTIMATE_WINDOW,
+    delayed,
+    final_window,
+    parameter_settling_time,
+    settling_time_to,
+    state_norm,
+)
+from telesurg.scenario import Scenario
+from telesurg.theory import UltimateBound, theorem2_bound
+
+TRACKING_FRACTION = 0.05
+CONVERGED_FRACTION = 0.01
+TRANSPARENCY_FRACTION = 0.10
+PARAMETER_RATE = 0.01  # per second
+SWEEP_DELAYS = (0.0, 0.1, 0.5, 1.0, 2.0)
+
+
+@dataclass(frozen=True)
+class Claim:
+    claim: str
+    measured: str
+    definition: str
+    agrees: bool
+    note: str = ""
+
+    @property
+    def verdict(self) -> str:
+        return "agrees" if self.agrees else "differs"
+
+
+def _fmt(value: float | None, unit: str = "s") -> str:
+    return "never" if value is None else f"{value:.3g} {unit}".strip()
+
+
+def state_norm_of(log: StateLog) -> np.ndarray:
+    """|X(t)| of a run (see module doc)."""
+    ch = log.scenario().channel
+    qm, qs = log["master.q"], log["slave.q"]
+    e_m = delayed(log.t, qs, ch.backward_delay) - qm
+    e_s = delayed(log.t, qm, ch.forward_delay) - qs
+    return state_norm(qm, qs, log["master.dq"], log["slave.dq"], e_m, e_s)
+
+
+def _initial_conditions(s: Scenario) -> str:
+    return (f"q_m(0) = {list(s.master.q0)} rad, q_s(0) = {list(s.slave.q0)} rad, both at rest")
+
+
+def run_claims(log: StateLog) -> list[Claim]:
+    """The claims one run can speak to (Figs. 4-9)."""
+    s = log.scenario()
+    t, e = log.t, log["sync_error"]
+    e0 = float(np.max(np.abs(e[0])))
+    final = final_window(t)
+    claims = []
+
+    track = settling_time_to(t, e, TRACKING_FRACTION * e0)
+    claims.append(Claim(
+        "Joint tracking is reached in under 3 s from different initial conditions (Figs. 4, 5)",
+        f"{_fmt(track)} (max abs e(0) = {e0:.3g} rad)",
+        f"settling time of max_j abs(e_j) to {TRACKING_FRACTION:.0%} of max_j abs(e_j(0))",
+        track is not None and track < 3.0,
+        "" if track is not None and track < 3.0 else
+        f"The paper gives no initial conditions; ours are {_initial_conditions(s)}. The error "
+        "decays as a lightly damped oscillation (Fig. 5) whose envelope, not its first zero "
+        "crossing, sets this time; the paper may have judged tracking by eye from Fig. 4."))
+
+    ratio = float(np.max(np.abs(e[final]))) / e0
+    claims.append(Claim(
+        "The position error then converges towards zero (Fig. 5)",
+        f"{ratio:.2e} of max abs e(0) over the final {ULTIMATE_WINDOW:g} s",
+        f"max over the final {ULTIMATE_WINDOW:g} s of max_j abs(e_j), over max_j abs(e_j(0)); "
+        f"towards zero when < {CONVERGED_FRACTION:.0%}",
+        ratio < CONVERGED_FRACTION))
+
+    ev = velocity_error(log)
+    peak = float(np.max(np.abs(ev)))
+    vtrack = settling_time_to(t, ev, TRACKING_FRACTION * peak)
+    claims.append(Claim(
+        "Velocities track likewise, in under 3 s (Figs. 6, 7)",
+        f"{_fmt(vtrack)} (peak {peak:.3g} rad/s)",
+        f"settling time of max_j abs(q_m'(t - T_f) - q_s'(t)) to {TRACKING_FRACTION:.0%} of its peak",
+        vtrack is not None and vtrack < 3.0,
+        "" if vtrack is not None and vtrack < 3.0 else
+        "The velocities ring down with the positions (Fig. 7); see the tracking row."))
+
+    fh, fc = log["operator_force"][:, 0], log["tissue_force"][:, 0]
+    gap = float(np.mean(np.abs(fh[final] - fc[final])))
+    scale = float(np.mean((np.abs(fh[final]) + np.abs(fc[final])) / 2.0))
+    relative = gap / scale if scale > 0 else math.inf
+    magnitude_gap = float(np.mean(np.abs(np.abs(fh[final]) - np.abs(fc[final])))) / scale
+    agrees = relative < TRANSPARENCY_FRACTION
+    claims.append(Claim(
+        "Operator and environment forces f_h1 and f_c1 converge to each other (Fig. 8)",
+        f"f_h1 -> {fh[-1]:.3g} N, f_c1 -> {fc[-1]:.3g} N; relative gap {relative:.2f} "
+        f"(of magnitudes {magnitude_gap:.2f})",
+        f"mean abs(f_h1 - f_c1) over the final {ULTIMATE_WINDOW:g} s over the mean of "
+        f"(abs(f_h1) + abs(f_c1))/2; converged when < {TRANSPARENCY_FRACTION:.0%}",
+        agrees,
+        "" if agrees else
+        "f_h is the operator's force on the master, f_c = F_e the slave tip's force on the tissue "
+        "(NOTES.md's signs). Both arms settle where the operator's and the tissue's springs "
+        "balance the coupling; their horizontal components end up with opposite signs"
+        + (", though of similar size" if magnitude_gap < TRANSPARENCY_FRACTION else "")
+        + ". The paper states no sign convention for Fig. 8 and calls this convergence unproven."))
+
+    times = [parameter_settling_time(t, log[f"{side}.theta_hat"], PARAMETER_RATE)
+             for side in ("master", "slave")]
+    ok = all(x is not None and 1.0 <= x <= 3.0 for x in times)
+    true = {side: theta_from_masses(a.m1, a.m2, a.l1, a.l2)
+            for side, a in (("master", s.master), ("slave", s.slave))}
+    final_error = {side: float(np.linalg.norm(log[f"{side}.theta_hat"][-1] - true[side])
+                               / np.linalg.norm(true[side])) for side in true}
+    near = [settling_time_to(t, (log[f"{side}.theta_hat"] - log[f"{side}.theta_hat"][-1])
+                             / np.linalg.norm(log[f"{side}.theta_hat"][-1]), 0.1)
+            for side in ("master", "slave")]
+    claims.append(Claim(
+        "Parameter estimates settle to steady values in about 2 s; they need not reach the "
+        "true values (Fig. 9)",
+        f"master {_fmt(times[0])}, slave {_fmt(times[1])} (within 10% of their final values from "
+        f"{_fmt(near[0])}, {_fmt(near[1])}); final relative error from true theta: "
+        f"master {final_error['master']:.2f}, slave {final_error['slave']:.2f}",
+        f"earliest t after which abs(theta_hat') <= {PARAMETER_RATE:.0%} of abs(theta_hat) per "
+        "second at every sample; about 2 s when in [1, 3] s",
+        ok,
+        "" if ok else
+        "The estimates keep adapting while the arms still ring (Fig. 9): theta_hat' = Gamma Y^T r "
+        "is driven by r = q' + lambda q, which only vanishes once the arms come to rest."))
+    return claims
+
+
+@dataclass(frozen=True)
+class SweepPoint:
+    delay: float
+    status: str
+    peak: float
+    ultimate: float
+
+
+def theorem1_claim(points: list[SweepPoint]) -> Claim:
+    ok = all(p.status == "ok" and math.isfinite(p.ultimate) for p in points)
+    measured = "; ".join(f"T = {p.delay:g} s: {p.ultimate:.3g}" for p in points)
+    return Claim(
+        "Theorem 1: trajectories are ultimately bounded for any constant delay",
+        f"ultimate sup of the state norm: {measured}",
+        f"sup of the state norm over the final {ULTIMATE_WINDOW:g} s, for the paper scenario at "
+        "each delay (both ways); bounded when every run finishes without divergence",
+        ok, "" if ok else "at least one delay diverged")
+
+
+def theorem2_claim(bound: UltimateBound, measured_ultimate: float, measured_peak: float) -> Claim:
+    ok = measured_ultimate <= bound.bound
+    return Claim(
+        "Theorem 2 (no delay): ISS, ultimate bound c1^-1(c2(2 alpha_1 / (K_min omega)))",
+        f"bound {bound.bound:.4g} vs measured ultimate sup {measured_ultimate:.3g} (peak "
+        f"{measured_peak:.3g}): conservative by {bound.bound / measured_ultimate:.3g}x",
+        f"telesurg.theory with omega = {bound.omega:g}, beta_m = {bound.beta_m:g}, beta_s = "
+        f"{bound.beta_s:g}, K_min = {bound.k_min:g}, alpha_1 = {bound.alpha_1:.4g}, "
+        f"sqrt(p_max/p_min) = {math.sqrt(bound.p_max / bound.p_min):.4g}",
+        ok, "" if ok else "the measured state leaves the computed bound: check the choices")
+
+
+def markdown(claims: list[Claim], title: str, extra: str = "") -> str:
+    lines = [f"# {title}", "", "| claim | measured | definition | verdict |", "|---|---|---|---|"]
+    for c in claims:
+        lines.append(f"| {c.claim} | {c.measured} | {c.definition} | **{c.verdict}** |")
+    notes = [c for c in claims if c.note]
+    if notes:
+        lines += ["", "## Where the simulation differs from the paper, and why", ""]
+        lines += [f"- **{c.claim}** -- {c.note}" for c in notes]
+    return "\n".join(lines) + "\n" + (f"\n{extra}\n" if extra else "")
+
+
+@dataclass
+class Report:
+    claims: list[Claim]
+    figures: list[Path]
+    markdown_path: Path
+    extra: dict = field(default_factory=dict)
+
+
+def report_run(run: str | Path, out_dir: str | Path, fmt: Format = "png") -> Report:
+    """Figures and report.md for one run's log (RUN: directory or .mcap)."""
+    log = read_state_log(run)
+    out = Path(out_dir)
+    figures = draw_figures(log, out, fmt)
+    claims = run_claims(log)
+    s = log.scenario()
+    norm = state_norm_of(log)
+    extra = (f"State norm: peak {norm.max():.3g} at t = {log.t[int(norm.argmax())]:.3g} s, "
+             f"ultimate sup (final {ULTIMATE_WINDOW:g} s) {norm[final_window(log.t)].max():.3g}.")
+    if s.channel.forward_delay == 0.0 and s.channel.backward_delay == 0.0:
+        bound = theorem2_bound(s)
+        claims.append(theorem2_claim(bound, float(norm[final_window(log.t)].max()), float(norm.max())))
+    path = out / "report.md"
+    path.write_text(markdown(claims, f"Claims measured on {Path(run)}", extra))
+    return Report(claims, figures, path)
+
+
+def reproduce(out_dir: str | Path, fmt: Format = "png", progress: bool | None = None) -> Report:
+    """Run the paper scenario and the delay sweep; write figures, the sweep figure and report.md."""
+    from telesurg.runner import simulate
+    from telesurg.scenario import load_scenario
+
+    out = Path(out_dir)
+    paper_dir = out / "paper"
+    result = simulate(Scenario(), paper_dir, progress=progress)
+    if result.status != "ok":
+        raise RuntimeError(f"the paper scenario did not finish: {result.message}")
+    log = read_state_log(paper_dir)
+    figures = draw_figures(log, out, fmt)
+    claims = run_claims(log)
+
+    points, curves = [], {}
+    for delay in SWEEP_DELAYS:
+        run_dir = out / "sweep" / f"delay_{delay:g}"
+        scenario = load_scenario(None, [f"channel.forward_delay={delay}", f"channel.backward_delay={delay}"])
+        r = simulate(scenario, run_dir, progress=progress)
+        swept = read_state_log(run_dir)
+        norm = state_norm_of(swept)
+        ultimate = float(norm[final_window(swept.t)].max())
+        points.append(SweepPoint(delay, r.status, float(norm.max()), ultimate))
+        curves[delay] = (swept.t, norm)
+    claims.append(theorem1_claim(points))
+    figures.append(draw_delay_sweep(curves, {p.delay: p.ultimate for p in points},
+                                    out / f"theorem1_delay_sweep.{fmt}"))
+
+    no_delay = next(p for p in points if p.delay == 0.0)
+    bound = theorem2_bound(load_scenario(None, ["channel.forward_delay=0", "channel.backward_delay=0"]))
+    claims.append(theorem2_claim(bound, no_delay.ultimate, no_delay.peak))
+
+    sweep_table = ["## Theorem 1: measured ultimate bound over the delay sweep", "",
+                   "| delay (s, both ways) | status | peak state norm | ultimate sup (final 5 s) |",
+                   "|---|---|---|---|"]
+    sweep_table += [f"| {p.delay:g} | {p.status} | {p.peak:.4g} | {p.ultimate:.4g} |" for p in points]
+    sweep_table += ["", f"![Theorem 1 delay sweep](theorem1_delay_sweep.{fmt})", "",
+                    "## Figures", ""]
+    sweep_table += [f"- [{title}]({name}.{fmt})" for name, title in FIGURES.items()]
+    sweep_table += ["", "## Theorem 2: the numbers behind the bound", "", "```",
+                    json.dumps(bound.__dict__, indent=2), "```"]
+    path = out / "report.md"
+    path.write_text(markdown(claims, "Reproduction of the seed paper's Section 6",
+                             "\n".join(sweep_table)))
+    return Report(claims, figures, path, {"sweep": points, "bound": bound})
