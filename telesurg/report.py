@@ -91,12 +91,13 @@ def run_claims(log: StateLog) -> list[Claim]:
     claims = []
 
     track = settling_time_to(t, e, TRACKING_FRACTION * e0)
+    tracked = track is not None and track < 3.0
     claims.append(Claim(
         "Joint tracking is reached in under 3 s from different initial conditions (Figs. 4, 5)",
         f"{_fmt(track)} (max abs e(0) = {e0:.3g} rad)",
         f"settling time of max_j abs(e_j) to {TRACKING_FRACTION:.0%} of max_j abs(e_j(0))",
-        track is not None and track < 3.0,
-        "" if track is not None and track < 3.0 else
+        tracked,
+        "" if tracked else
         f"The paper gives no initial conditions; ours are {_initial_conditions(s)}. The error "
         "decays as a lightly damped oscillation (Fig. 5) whose envelope, not its first zero "
         "crossing, sets this time; the paper may have judged tracking by eye from Fig. 4."))
@@ -112,12 +113,13 @@ def run_claims(log: StateLog) -> list[Claim]:
     ev = velocity_error(log)
     peak = float(np.max(np.abs(ev)))
     vtrack = settling_time_to(t, ev, TRACKING_FRACTION * peak)
+    vtracked = vtrack is not None and vtrack < 3.0
     claims.append(Claim(
         "Velocities track likewise, in under 3 s (Figs. 6, 7)",
         f"{_fmt(vtrack)} (peak {peak:.3g} rad/s)",
         f"settling time of max_j abs(q_m'(t - T_f) - q_s'(t)) to {TRACKING_FRACTION:.0%} of its peak",
-        vtrack is not None and vtrack < 3.0,
-        "" if vtrack is not None and vtrack < 3.0 else
+        vtracked,
+        "" if vtracked else
         "The velocities ring down with the positions (Fig. 7); see the tracking row."))
 
     fh, fc = log["operator_force"][:, 0], log["tissue_force"][:, 0]

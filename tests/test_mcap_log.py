@@ -169,3 +169,13 @@ def test_pose_topic_holds_what_a_replay_needs(tmp_path):
         np.testing.assert_allclose(data.xpos[model.body("tissue").id], pose["tissue_position"],
                                    rtol=0, atol=5e-6)
         np.testing.assert_allclose(data.xquat[model.body("tissue").id], pose["tissue_quaternion"], atol=1e-12)
+
+
+def test_progress_bar_on_request_and_not_otherwise(tmp_path):
+    args = [sys.executable, "-m", "telesurg", "run", "--set", "simulation.duration=2"]
+    shown = subprocess.run([*args, "--progress", "--out", str(tmp_path / "a")],
+                           capture_output=True, text=True, timeout=120)
+    assert shown.returncode == 0 and "simulating" in shown.stderr and "step" in shown.stderr
+    hidden = subprocess.run([*args, "--out", str(tmp_path / "b")], capture_output=True, text=True,
+                            timeout=120)
+    assert hidden.returncode == 0 and hidden.stderr == ""  # stderr is not a terminal here
