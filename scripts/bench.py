@@ -10,6 +10,7 @@ noisy, so read the ratio, not the absolute times.
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import tempfile
 import time
@@ -40,8 +41,9 @@ def empty_callback_steps_per_second(plant, steps: int) -> float:
         mujoco.set_mjcb_control(None)
 
 
-def loop_steps_per_second(plant, scenario, out_dir: str | None) -> float:
-    result = simulate(scenario, out_dir, progress=False, plant=plant)
+def loop_steps_per_second(plant, scenario, out_dir: str | None, scene: bool = False) -> float:
+    """Closed-loop steps/s; with out_dir, MCAP logging of state and pose (and the 3D scene if scene)."""
+    result = simulate(scenario, out_dir, progress=False, plant=plant, scene=scene)
     if result.status != "ok":
         raise SystemExit(f"bench: closed loop did not finish: {result.message}")
     return result.steps / result.wall_seconds
@@ -72,6 +74,47 @@ def main() -> None:
               f"{raw_sps / sps:4.2f}x raw)")
     print(f"closed-loop step cost / raw mj_step: {raw_sps / loop_sps:.2f}x   (target <= 5x)")
     print(f"closed-loop real-time factor: {loop_sps * dt:.0f}x   (target >= 100x)")
+    scene_overhead(plant, scenario, args.trials)
+    video_frames_per_second(min(args.trials, 3))
+
+
+def scene_overhead(plant, scenario, trials: int) -> None:
+    """The Foxglove 3D scene at its scenario rate against state logging alone (interleaved, medians)."""
+    state_only, with_scene = [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        for _ in range(trials):
+            state_only.append(loop_steps_per_second(plant, scenario, tmp, scene=False))
+            with_scene.append(loop_steps_per_second(plant, scenario, tmp, scene=True))
+    state_sps, scene_sps = statistics.median(state_only), statistics.median(with_scene)
+    rate = scenario.simulation.scene_rate
+    for name, sps in (("closed loop + MCAP, state only", state_sps),
+                      (f"closed loop + MCAP + scene {rate:g} Hz", scene_sps)):
+        print(f"{name + ':':38s} {sps:10,.0f} steps/s  ({1e6 / sps:6.2f} us/step)")
+    print(f"3D scene cost: {state_sps / scene_sps:.2f}x state logging alone   (target <= 1.5x)")
+
+
+
+def video_frames_per_second(trials: int, seconds: float = 5.0) -> None:
+    """telesurg render's frames/s (offscreen render + H.264 encode) on a paper run, medians of trials."""
+    from telesurg.offscreen import select_backend
+    from telesurg.render import VideoSettings, render_video
+
+    notice = select_backend()  # render contexts follow MUJOCO_GL at creation, not at mujoco's import
+    scenario = load_scenario(None, [f"simulation.duration={seconds}"])
+    sizes = ((640, 480), (1280, 720))
+    rates: dict[tuple[int, int], list[float]] = {size: [] for size in sizes}
+    with tempfile.TemporaryDirectory() as tmp:
+        simulate(scenario, tmp, progress=False)
+        for _ in range(trials):
+            for width, height in sizes:
+                result = render_video(tmp, f"{tmp}/video.mp4", VideoSettings(width=width, height=height),
+                                      progress=False)
+                rates[(width, height)].append(result.frames_per_second)
+    print(f"video, render + H.264 encode of a {seconds:g} s run at 30 frames/s "
+          f"(MUJOCO_GL={os.environ['MUJOCO_GL']}, medians of {trials}){'; ' + notice if notice else ''}:")
+    for (width, height), values in rates.items():
+        target = "   (target >= 30)" if (width, height) == (640, 480) else ""
+        print(f"  {f'{width}x{height}:':12s} {statistics.median(values):6.1f} frames/s{target}")
 
 
 if __name__ == "__main__":

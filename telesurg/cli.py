@@ -1,12 +1,17 @@
 """Command line: ``telesurg run [SCENARIO.toml] [--set section.key=value ...] [--out DIR]``.
 
 Exit status: 0 done, 1 the run diverged or failed (its log stays readable),
-2 bad input (one line naming the key and what is allowed; nothing runs).
+2 bad input (one line naming the key and what is allowed; nothing runs),
+128 + the signal's number (130 SIGINT, 143 SIGTERM) when a signal stopped the
+run (its log is finished first).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import math
+import signal
 import sys
 from pathlib import Path
 
@@ -28,6 +33,24 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
                      help="override one scenario key (repeatable), e.g. --set channel.forward_delay=0.5")
     run.add_argument("--out", help="output directory (default: runs/<scenario name>)")
+    run.add_argument("--video", action="store_true",
+                     help="also render DIR/video.mp4 from the log (as `telesurg render DIR`)")
+    run.add_argument("--from", dest="from_log", metavar="RUN.mcap",
+                     help="re-run the exact scenario a log was made with (--set still applies on top)")
+    run.add_argument("--live", action="store_true",
+                     help="serve the run over Foxglove's WebSocket protocol on 127.0.0.1 while it goes on")
+    run.add_argument("--port", type=int, default=None, help="--live port (default 8765; 0: any free port)")
+    run.add_argument("--realtime", type=float, nargs="?", const=1.0, default=None, metavar="RATE",
+                     help="pace the run to RATE sim seconds per wall second (default 1.0)")
+    run.add_argument("--no-scene", dest="scene", action="store_false",
+                     help="log state and pose only, without the Foxglove 3D scene and events")
+    check = sub.add_parser("check", help="report what an MCAP log holds; recover a killed run's log",
+                           description="Topics, message counts, time range and whether the file is "
+                                       "complete; for an incomplete file, how much is recoverable.")
+    check.add_argument("log", help="run directory or .mcap file")
+    check.add_argument("--recover", nargs="?", const="", default=None, metavar="OUT",
+                       help="write every recoverable record to a complete copy "
+                            "(default: LOG with .recovered.mcap)")
     show = sub.add_parser("scenario", help="print a resolved scenario as TOML",
                           description="Print the resolved scenario (defaults, file, overrides) as TOML.")
     show.add_argument("scenario", nargs="?", help="scenario TOML file (default: the paper's)")
@@ -48,6 +71,21 @@ def _parser() -> argparse.ArgumentParser:
                                        "the figures and report.md with a verdict per claim.")
     repro.add_argument("--out", default="reproduction", help="output directory (default: reproduction)")
     repro.add_argument("--format", choices=("png", "svg", "pdf"), default="png")
+    video = sub.add_parser("render", help="render a run's log to an H.264 MP4 video, offscreen",
+                           description="Replay a run's logged pose in the model attached to its log and "
+                                       "render it offscreen (EGL, else OSMesa) to an H.264 MP4.")
+    video.add_argument("run", help="run directory or .mcap file")
+    video.add_argument("--out", help="output video (default: video.mp4 next to the log)")
+    video.add_argument("--fps", type=float, default=30.0, help="video frames per second (default 30)")
+    video.add_argument("--width", type=int, default=1280, help="pixels (default 1280)")
+    video.add_argument("--height", type=int, default=720, help="pixels (default 720)")
+    video.add_argument("--camera", help="camera of the logged model, or 'free' (default: 'video')")
+    video.add_argument("--speed", type=float, default=1.0,
+                       help="sim seconds per video second (default 1; 0.5 is slow motion)")
+    video_bar = video.add_mutually_exclusive_group()
+    video_bar.add_argument("--progress", dest="progress", action="store_true", default=None,
+                           help="show a progress bar even when not on a terminal")
+    video_bar.add_argument("--no-progress", dest="progress", action="store_false")
     return parser
 
 
@@ -61,22 +99,81 @@ def _log_note(out: Path) -> str:
     return f"; log up to then: {log}" if log.is_file() else "; no log was written"
 
 
+def _run_options_error(args: argparse.Namespace) -> str | None:
+    if args.from_log and args.scenario:
+        return "give a scenario file or --from RUN.mcap, not both"
+    if args.port is not None and not args.live:
+        return "--port needs --live"
+    if args.port is not None and not 0 <= args.port <= 65535:
+        return f"--port {args.port}: must be 0..65535"
+    if args.realtime is not None and not (math.isfinite(args.realtime) and args.realtime > 0):
+        return f"--realtime {args.realtime:g}: must be a finite number > 0 (sim s per wall s)"
+    return None
+
+
+@contextlib.contextmanager
+def _signals_interrupt_the_run():
+    """SIGINT and SIGTERM raise runner.Interrupted once; later ones are ignored while the log is finished."""
+    from telesurg.runner import Interrupted
+
+    def stop(signum: int, frame: object) -> None:
+        for s in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(s, signal.SIG_IGN)
+        raise Interrupted(signal.Signals(signum).name)
+
+    previous = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+
+
 def _run(args: argparse.Namespace) -> int:
     from telesurg.scenario import ScenarioError, load_scenario
 
+    if args.video and (status := _select_gl()) is not None:  # before anything imports mujoco
+        return status
+
+    problem = _run_options_error(args)
+    if problem:
+        return _fail(f"error: {problem}", 2)
     try:
-        scenario = load_scenario(args.scenario, args.overrides)
+        if args.from_log:
+            from telesurg.mcapcheck import logged_scenario
+            from telesurg.mcaplog import LogError, resolve_log_path
+
+            try:
+                source = resolve_log_path(args.from_log)
+                scenario = logged_scenario(source, args.overrides)
+            except LogError as exc:
+                return _fail(f"error: --from: {exc}", 2)
+            name = (source.parent.name if source.name == "run.mcap" else source.stem) + "-rerun"
+        else:
+            scenario = load_scenario(args.scenario, args.overrides)
+            name = Path(args.scenario).stem if args.scenario else "paper"
     except ScenarioError as exc:
         return _fail(f"error: {exc}", 2)
-    name = Path(args.scenario).stem if args.scenario else "paper"
     out = Path(args.out) if args.out else Path("runs") / name
     if out.exists() and not out.is_dir():
         return _fail(f"error: --out {out}: exists and is not a directory", 2)
+    if args.from_log and (out / "run.mcap").resolve() == source.resolve():
+        return _fail(f"error: --out {out}: would overwrite the log given to --from", 2)
 
-    from telesurg.runner import simulate
+    from telesurg.runner import Interrupted, simulate
+
+    def notify(line: str) -> None:
+        print(line, flush=True)
 
     try:
-        result = simulate(scenario, out, progress=args.progress)
+        with _signals_interrupt_the_run():
+            result = simulate(scenario, out, progress=args.progress, scene=args.scene,
+                              live_port=(8765 if args.port is None else args.port) if args.live else None,
+                              realtime=args.realtime, notify=notify)
+    except Interrupted as exc:
+        where = (f"{exc.result.message}; its log is complete: {exc.result.files['log']}"
+                 if exc.result is not None else f"run interrupted by {exc.signal_name}{_log_note(out)}")
+        return _fail(where, 128 + getattr(signal, exc.signal_name, signal.SIGINT))
     except KeyboardInterrupt:
         return _fail(f"run interrupted{_log_note(out)}", 130)
     except Exception as exc:  # a bug or a broken model: say so in one line, keep the log
@@ -91,6 +188,8 @@ def _run(args: argparse.Namespace) -> int:
     print("sync error: final [{:.2e}, {:.2e}] rad, rms [{:.2e}, {:.2e}] rad, settling time {}".format(
         *e["final"], *e["rms"], "never" if settle is None else f"{settle:g} s"))
     print(f"wrote {result.files['log']} and {result.files['summary']}")
+    if args.video:
+        return _render_video(result.files["log"], None, None, args.progress)
     return 0
 
 
@@ -131,8 +230,72 @@ def _reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _check(args: argparse.Namespace) -> int:
+    from telesurg.mcapcheck import format_report, inspect_log, recover_log
+    from telesurg.mcaplog import LogError, resolve_log_path
+
+    try:
+        path = resolve_log_path(args.log)
+    except LogError as exc:
+        return _fail(f"error: {exc}", 2)
+    try:
+        report = inspect_log(path)
+        print(format_report(report))
+        if args.recover is not None:
+            out = Path(args.recover) if args.recover else path.with_suffix(".recovered.mcap")
+            copy = recover_log(path, out)
+            print(f"recovered {copy.messages:,} messages into {out} (complete: {str(copy.complete).lower()})")
+            return 0
+    except (LogError, OSError) as exc:
+        return _fail(f"check failed: {exc}", 1)
+    return 0 if report.complete else 1
+
+
+def _select_gl() -> int | None:
+    """Pick MuJoCo's offscreen GL backend (MUJOCO_GL) before mujoco is imported; a status on failure."""
+    from telesurg.offscreen import NoOffscreenGL, select_backend
+
+    try:
+        notice = select_backend()
+    except NoOffscreenGL as exc:
+        return _fail(str(exc), 1)
+    if notice:
+        print(f"telesurg: {notice}", file=sys.stderr)
+    return None
+
+
+def _render_video(run: str, out: str | None, options: dict | None, progress: bool | None) -> int:
+    """Render a log to MP4 (telesurg.render); ``options`` are VideoSettings fields, None the defaults."""
+    try:  # importing mujoco fails on a MUJOCO_GL it does not know
+        from telesurg.mcaplog import LogError
+        from telesurg.render import RenderSettingsError, VideoSettings, render_video
+    except Exception as exc:
+        return _fail(f"render failed: {type(exc).__name__}: {exc}", 1)
+    try:
+        result = render_video(run, out, VideoSettings(**(options or {})), progress=progress)
+    except (LogError, RenderSettingsError) as exc:
+        return _fail(f"error: {exc}", 2)
+    except KeyboardInterrupt:
+        return _fail("render interrupted; no video was written", 130)
+    except Exception as exc:  # RenderError (GL, ffmpeg) or a bug: one line
+        return _fail(f"render failed: {type(exc).__name__}: {exc}", 1)
+    print(f"wrote {result.path} ({result.frames} frames in {result.wall_seconds:.1f} s, "
+          f"{result.frames_per_second:.0f} frames/s, {result.backend})")
+    return 0
+
+
+def _render(args: argparse.Namespace) -> int:
+    if (status := _select_gl()) is not None:
+        return status
+    options = {"fps": args.fps, "width": args.width, "height": args.height, "camera": args.camera,
+               "speed": args.speed}
+    return _render_video(args.run, args.out, options, args.progress)
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    if args.command == "check":
+        return _check(args)
     if args.command == "run":
         return _run(args)
     if args.command == "scenario":
@@ -141,6 +304,8 @@ def main(argv: list[str] | None = None) -> int:
         return _report(args)
     if args.command == "reproduce":
         return _reproduce(args)
+    if args.command == "render":
+        return _render(args)
     raise AssertionError(args.command)
 
 

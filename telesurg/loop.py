@@ -143,7 +143,8 @@ class ClosedLoop:
         forward = scenario.delay_steps("forward")
         return cls(plant, side("master"), side("slave"), DelayLine(forward),
                    DelayLine(scenario.delay_steps("backward")), operator, tissue,
-                   DelayLine(forward), dt, math.gcd(scenario.log_every, scenario.pose_every))
+                   DelayLine(forward), dt,
+                   math.gcd(scenario.log_every, scenario.pose_every, scenario.scene_every))
 
     def step(self, model: mujoco.MjModel, data: mujoco.MjData, _mj_step=mujoco.mj_step) -> None:
         """One physics step with this loop sampling once at its start."""

@@ -9,13 +9,13 @@ one line saying why.
 from __future__ import annotations
 
 import json
-import platform
+import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import foxglove
-import mujoco
 import numpy as np
 import orjson
 from foxglove.mcap import MCAPWriteOptions
@@ -23,8 +23,8 @@ from mcap.exceptions import McapError
 from mcap.records import Attachment, Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 
-from telesurg import __version__
 from telesurg.loop import Sample
+from telesurg.provenance import provenance, scenario_hash
 from telesurg.scenario import Scenario
 
 STATE_TOPIC = "/telesurg/state"
@@ -32,6 +32,7 @@ STATE_SCHEMA_NAME = "telesurg.State"
 POSE_TOPIC = "/telesurg/pose"
 POSE_SCHEMA_NAME = "telesurg.Pose"
 MODEL_ATTACHMENT = "model.xml"
+FLUSH_INTERVAL = 0.5  # s of wall time: at most this much of a killed run's log is lost
 
 
 def _vec(n: int, unit: str) -> dict[str, Any]:
@@ -88,12 +89,8 @@ class LogError(RuntimeError):
 
 
 def versions() -> dict[str, str]:
-    return {
-        "telesurg": __version__,
-        "mujoco": mujoco.__version__,
-        "numpy": np.__version__,
-        "python": platform.python_version(),
-    }
+    """Package versions, platform and git commit (telesurg.provenance)."""
+    return provenance()
 
 
 def sample_message(s: Sample) -> dict[str, Any]:
@@ -148,15 +145,19 @@ class StateLogWriter:
             schema=foxglove.Schema(name=POSE_SCHEMA_NAME, encoding="jsonschema",
                                    data=json.dumps(POSE_SCHEMA).encode()))
         self._log_every, self._pose_every = scenario.log_every, scenario.pose_every
-        self._writer.write_metadata("scenario", {"toml": scenario.to_toml(), "json": scenario.to_json()})
+        self._writer.write_metadata("scenario", {"toml": scenario.to_toml(), "json": scenario.to_json(),
+                                                 "sha256": scenario_hash(scenario)})
         self._writer.write_metadata("versions", versions())
         self._writer.attach(log_time=0, create_time=0, name=MODEL_ATTACHMENT,
                             media_type="application/xml", data=mjcf.encode())
         self.messages = 0
         self._closed = False
+        self.flush()  # header, metadata and model on disk before the first step: a killed run keeps them
 
     def write(self, sample: Sample) -> None:
-        """Log what this step owes: /telesurg/state and/or /telesurg/pose."""
+        """Log what this step owes: /telesurg/state and/or /telesurg/pose; flush if FLUSH_INTERVAL passed."""
+        if time.perf_counter() - self._flushed_at >= FLUSH_INTERVAL:
+            self.flush()
         stamp = round(sample.t * 1e9)
         if sample.step % self._log_every == 0:
             self._state.log(encode_sample(sample), log_time=stamp)
@@ -167,6 +168,11 @@ class StateLogWriter:
     def flush(self) -> None:
         """End the current chunk and write it out: what a crash can no longer lose."""
         self._writer.flush()
+        self._flushed_at = time.perf_counter()
+
+    def flush_if_due(self) -> None:
+        if time.perf_counter() - self._flushed_at >= FLUSH_INTERVAL:
+            self.flush()
 
     def close(self) -> None:
         if not self._closed:
@@ -221,15 +227,18 @@ def _flatten(msg: dict[str, Any], out: dict[str, list], prefix: str = "") -> Non
             out.setdefault(name, []).append(value)
 
 
-def read_state_log(run: str | Path) -> StateLog:
-    """Read /telesurg/state, metadata and attachments of a run's MCAP.
+def _read_topic(
+    path: Path, topic: str, schema_name: str, on_message: Callable[[dict[str, Any]], None],
+) -> tuple[dict[str, dict[str, str]], dict[str, bytes]]:
+    """Stream a log's records; call ``on_message`` with each decoded JSON message on ``topic``.
 
-    Records are streamed in file order, so a file that lost its summary (a
-    killed run) still yields every message of its finished chunks.
+    Returns the file's metadata and attachments. Records are streamed in file
+    order, so a file that lost its summary (a killed run) still yields every
+    message of its finished chunks; a truncated tail after at least one
+    message is dropped silently. Raises LogError when nothing on ``topic``
+    can be read.
     """
-    path = resolve_log_path(run)
-    times: list[float] = []
-    columns: dict[str, list] = {}
+    count = 0
     metadata: dict[str, dict[str, str]] = {}
     attachments: dict[str, bytes] = {}
     schemas: dict[int, Schema] = {}
@@ -247,27 +256,78 @@ def read_state_log(run: str | Path) -> StateLog:
                     attachments[record.name] = bytes(record.data)
                 elif isinstance(record, Message):
                     channel = channels[record.channel_id]
-                    if channel.topic != STATE_TOPIC:
+                    if channel.topic != topic:
                         continue
                     schema = schemas.get(channel.schema_id)
-                    if schema is None or schema.name != STATE_SCHEMA_NAME:
+                    if schema is None or schema.name != schema_name:
                         raise LogError(
-                            f"{path}: {STATE_TOPIC} has schema {getattr(schema, 'name', None)!r}, "
-                            f"expected {STATE_SCHEMA_NAME!r}")
-                    msg = json.loads(record.data)
-                    row: dict[str, list] = {}
-                    _flatten(msg, row)
-                    times.append(float(msg["t"]))
-                    for key, value in row.items():
-                        columns.setdefault(key, []).append(value[0])
+                            f"{path}: {topic} has schema {getattr(schema, 'name', None)!r}, "
+                            f"expected {schema_name!r}")
+                    on_message(json.loads(record.data))
+                    count += 1
     except LogError:
         raise
     except (McapError, ValueError, KeyError, TypeError, EOFError, OSError) as exc:
-        if not times:
+        if not count:
             raise LogError(f"{path}: not a readable telesurg MCAP log "
                            f"({type(exc).__name__}: {exc})") from None
         # A truncated tail: keep every complete message before it.
-    if not times:
-        raise LogError(f"{path}: holds no {STATE_TOPIC} messages")
+    if not count:
+        raise LogError(f"{path}: holds no {topic} messages")
+    return metadata, attachments
+
+
+def read_state_log(run: str | Path) -> StateLog:
+    """Read /telesurg/state, metadata and attachments of a run's MCAP.
+
+    Records are streamed in file order, so a file that lost its summary (a
+    killed run) still yields every message of its finished chunks.
+    """
+    path = resolve_log_path(run)
+    times: list[float] = []
+    columns: dict[str, list] = {}
+
+    def collect(msg: dict[str, Any]) -> None:
+        row: dict[str, list] = {}
+        _flatten(msg, row)
+        times.append(float(msg["t"]))
+        for key, value in row.items():
+            columns.setdefault(key, []).append(value[0])
+
+    metadata, attachments = _read_topic(path, STATE_TOPIC, STATE_SCHEMA_NAME, collect)
     fields = {k: np.asarray(v, dtype=float) for k, v in columns.items()}
     return StateLog(np.asarray(times), fields, metadata, attachments)
+
+
+@dataclass(frozen=True)
+class PoseLog:
+    """/telesurg/pose of one run as arrays (time along axis 0): what a replay needs."""
+
+    t: np.ndarray  # (n,) s
+    qpos: np.ndarray  # (n, nq) MjData.qpos of the attached model
+    tissue_position: np.ndarray  # (n, 3) m, world
+    tissue_quaternion: np.ndarray  # (n, 4) w, x, y, z
+    metadata: dict[str, dict[str, str]]
+    attachments: dict[str, bytes]
+
+    def model_xml(self) -> str:
+        """The compiled model the run used (attachment model.xml)."""
+        if MODEL_ATTACHMENT not in self.attachments:
+            raise LogError(f"log has no {MODEL_ATTACHMENT} attachment")
+        return self.attachments[MODEL_ATTACHMENT].decode()
+
+
+def read_pose_log(run: str | Path) -> PoseLog:
+    """Read /telesurg/pose, metadata and attachments of a run's MCAP (streamed like read_state_log)."""
+    path = resolve_log_path(run)
+    rows: list[tuple[float, list[float], list[float], list[float]]] = []
+
+    def collect(msg: dict[str, Any]) -> None:
+        rows.append((float(msg["t"]), msg["qpos"], msg["tissue_position"], msg["tissue_quaternion"]))
+
+    metadata, attachments = _read_topic(path, POSE_TOPIC, POSE_SCHEMA_NAME, collect)
+    try:
+        t, qpos, position, quaternion = (np.asarray(column, dtype=float) for column in zip(*rows))
+    except ValueError as exc:  # ragged rows
+        raise LogError(f"{path}: malformed {POSE_TOPIC} messages ({exc})") from None
+    return PoseLog(t, qpos, position, quaternion, metadata, attachments)

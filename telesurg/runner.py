@@ -20,7 +20,7 @@ import mujoco
 import numpy as np
 
 from telesurg.loop import MAX_TORQUE, ClosedLoop, Diverged, Sample
-from telesurg.mcaplog import StateLogWriter
+from telesurg.mcaplog import FLUSH_INTERVAL, StateLogWriter
 from telesurg.metrics import SETTLING_FRACTION, rms, settling_time
 from telesurg.model import Plant, build_plant, initial_data, warning_count, warning_names
 from telesurg.scenario import Scenario
@@ -34,6 +34,15 @@ __doc__ += f"""
     |q| <= {MAX_JOINT_ANGLE:g} rad, |q'| <= {MAX_JOINT_SPEED:g} rad/s, |theta_hat| <= {MAX_THETA_HAT:g},
     and |tau| <= {MAX_TORQUE:g} N m at every step.
 """
+
+
+class Interrupted(KeyboardInterrupt):
+    """A run stopped by a signal (``signal_name``); its log was finished. ``result`` is the partial run."""
+
+    def __init__(self, signal_name: str = "SIGINT", result: RunResult | None = None) -> None:
+        super().__init__(signal_name)
+        self.signal_name = signal_name
+        self.result = result
 
 
 @contextlib.contextmanager
@@ -120,30 +129,87 @@ def _progress(total: int, enabled: bool | None):
                 dynamic_ncols=True, leave=False)
 
 
+class _Pacer:
+    """Holds sim time to ``rate`` sim seconds per wall second, flushing the log while it waits."""
+
+    def __init__(self, rate: float, writer: StateLogWriter | None) -> None:
+        self.rate = rate
+        self.writer = writer
+        self.start = time.perf_counter()
+
+    def wait(self, t: float) -> None:
+        target = self.start + t / self.rate
+        while (delay := target - time.perf_counter()) > 0:
+            time.sleep(min(delay, FLUSH_INTERVAL / 2))
+            if self.writer is not None:
+                self.writer.flush_if_due()
+
+
+def _end_event(scene, status: str, message: str, t: float) -> None:
+    from foxglove.messages import LogLevel
+
+    level = {"ok": LogLevel.Info, "interrupted": LogLevel.Warning}.get(status, LogLevel.Error)
+    scene.event(t, message or f"run finished at t = {t:.3f} s", level)
+
+
 def simulate(
     scenario: Scenario,
     out_dir: str | Path | None = None,
     progress: bool | None = None,
     plant: Plant | None = None,
+    *,
+    scene: bool = True,
+    live_port: int | None = None,
+    realtime: float | None = None,
+    notify: Callable[[str], None] | None = None,
 ) -> RunResult:
     """Run a scenario to its end (or divergence); log to out_dir/run.mcap if given.
 
     Raises nothing for divergence: the result's status says so, and the log
-    up to that point is a complete MCAP file.
+    up to that point is a complete MCAP file. A KeyboardInterrupt (Ctrl-C, or
+    the CLI's SIGTERM handler) also finishes the log, then raises
+    :class:`Interrupted` carrying the partial result.
+
+    Args:
+        scene: also log the Foxglove 3D scene and events (telesurg.foxglove_scene).
+        live_port: serve the log's channels over Foxglove's WebSocket protocol on
+            127.0.0.1 at this port (0: any free port) while the run goes on; needs out_dir.
+        realtime: pace the run to this many sim seconds per wall second.
+        notify: called with one line when the live server is up and when pacing starts.
     """
     plant = plant or build_plant(scenario)
     model = plant.model
     data = initial_data(plant)
     loop = ClosedLoop.from_scenario(plant, scenario)
+    dt = scenario.simulation.timestep
     writer = None
+    scene_log = None
+    server = None
     files: dict[str, str] = {}
+    if live_port is not None and out_dir is None:
+        raise ValueError("a live view needs a log: pass out_dir")
     if out_dir is not None:
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
         writer = StateLogWriter(out / "run.mcap", scenario, plant.mjcf())
         files = {"log": str(out / "run.mcap"), "summary": str(out / "summary.json")}
+        if scene:
+            from telesurg.foxglove_scene import FoxgloveScene
+            from telesurg.provenance import scenario_hash
+
+            scene_log = FoxgloveScene(writer.context, plant, scenario,
+                                      getattr(loop.tissue, "contact_changes", None))
+            scene_log.announce(f"run started: {scenario.steps} steps of {dt:g} s, "
+                               f"scenario sha256 {scenario_hash(scenario)[:12]}")
+        if live_port is not None:
+            import foxglove
+
+            server = foxglove.start_server(name="telesurg", host="127.0.0.1", port=live_port,
+                                           context=writer.context)
+            if notify is not None:
+                notify(f"live view: ws://127.0.0.1:{server.port} (Foxglove: Open connection, "
+                       "Foxglove WebSocket)")
     n = scenario.steps
-    dt = scenario.simulation.timestep
     log_every = scenario.log_every
     times: list[float] = []
     errors: list[tuple[float, float]] = []
@@ -151,7 +217,11 @@ def simulate(
     status, message = "ok", ""
     bar = _progress(n, progress)
     warnings = memoryview(data.warning.number)  # live view of MuJoCo's warning counters
+    interrupted: KeyboardInterrupt | None = None
     start = time.perf_counter()
+    if realtime is not None and notify is not None:
+        notify(f"pacing at {realtime:g} sim s per wall s; Ctrl-C stops the run and finishes its log")
+    pacer = _Pacer(realtime, writer) if realtime is not None else None
     try:
         with installed(loop):
             step = loop.step
@@ -165,6 +235,10 @@ def simulate(
                 if reason is None or reason != "non-finite state":
                     if writer is not None:
                         writer.write(s)
+                    if scene_log is not None:
+                        scene_log.write(s)
+                    if pacer is not None:
+                        pacer.wait(s.t)
                     if s.step % log_every == 0:
                         times.append(s.t)
                         errors.append(s.sync_error)
@@ -179,9 +253,10 @@ def simulate(
                 raise Diverged(data.time, "MuJoCo warning " + ", ".join(warning_names(data)))
     except Diverged as exc:
         status, message = "diverged", str(exc)
-    except KeyboardInterrupt:
-        status, message = "interrupted", f"run interrupted at t = {loop.step_index * dt:.3f} s"
-        raise
+    except KeyboardInterrupt as exc:
+        name = exc.signal_name if isinstance(exc, Interrupted) else "SIGINT"
+        status, message = "interrupted", f"run interrupted by {name} at t = {loop.step_index * dt:.3f} s"
+        interrupted = Interrupted(name)
     except Exception as exc:
         status, message = "failed", f"run failed at t = {loop.step_index * dt:.3f} s: {exc}"
         raise
@@ -189,6 +264,11 @@ def simulate(
         wall = time.perf_counter() - start
         if bar is not None:
             bar.close()
+        if scene_log is not None:
+            _end_event(scene_log, status, message, loop.step_index * dt)
+            scene_log.close()
+        if server is not None:
+            server.stop()
         if writer is not None:
             writer.close()
         result = RunResult(
@@ -199,4 +279,7 @@ def simulate(
             status, message, files)
         if out_dir is not None:
             Path(files["summary"]).write_text(json.dumps(result.summary(), indent=2) + "\n")
+    if interrupted is not None:
+        interrupted.result = result
+        raise interrupted
     return result

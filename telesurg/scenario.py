@@ -41,6 +41,7 @@ class SimulationConfig:
     integrator: Integrator = _spec("euler", "", doc="MuJoCo integrator")
     log_rate: float = _spec(100.0, "Hz", gt=0.0, doc="rate of /telesurg/state")
     pose_rate: float = _spec(100.0, "Hz", gt=0.0, doc="rate of /telesurg/pose (replay and video)")
+    scene_rate: float = _spec(50.0, "Hz", gt=0.0, doc="rate of the Foxglove 3D scene (transforms, arrows)")
     gravity: float = _spec(9.81, "m/s^2", ge=0.0, doc="gravity, pointing down")
 
 
@@ -118,6 +119,11 @@ class Scenario:
     def pose_every(self) -> int:
         """Physics steps between two /telesurg/pose messages."""
         return round(1.0 / (self.simulation.pose_rate * self.simulation.timestep))
+
+    @property
+    def scene_every(self) -> int:
+        """Physics steps between two 3D scene updates (telesurg.foxglove_scene)."""
+        return round(1.0 / (self.simulation.scene_rate * self.simulation.timestep))
 
     def delay_steps(self, which: Literal["forward", "backward"]) -> int:
         return round(getattr(self.channel, f"{which}_delay") / self.simulation.timestep)
@@ -223,7 +229,7 @@ def _check_consistency(s: Scenario) -> None:
     _check_whole_steps("simulation.duration", s.simulation.duration, dt)
     _check_whole_steps("channel.forward_delay", s.channel.forward_delay, dt)
     _check_whole_steps("channel.backward_delay", s.channel.backward_delay, dt)
-    for key in ("log_rate", "pose_rate"):
+    for key in ("log_rate", "pose_rate", "scene_rate"):
         rate = getattr(s.simulation, key)
         if rate * dt > 1.0 + 1e-12:
             raise ScenarioError(f"simulation.{key} = {rate!r}: must be <= 1/timestep = {1 / dt:g} Hz")

@@ -127,6 +127,7 @@ class UnilateralTissue:
         self._y0: float | None = None
         self._state = 0.0
         self.in_contact = False
+        self.contact_changes: list[tuple[float, bool]] = []  # (t, in contact), drained by the scene log
 
     def force(
         self, t: float, tip: tuple[float, float], tip_velocity: tuple[float, float]
@@ -136,7 +137,9 @@ class UnilateralTissue:
             self._y0 = tip[1]
         penetration = self.surface.height(t, self._y0) - tip[1]
         contact = penetration > 0.0
-        self.in_contact = contact
+        if contact != self.in_contact:
+            self.in_contact = contact
+            self.contact_changes.append((t, contact))
         state = self._state
         if contact:
             rate = self.surface.speed(t) - tip_velocity[1]

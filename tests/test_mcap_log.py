@@ -147,7 +147,7 @@ def test_pose_topic_holds_what_a_replay_needs(tmp_path):
     simulate(scenario, tmp_path, progress=False)
     poses, states = [], {}
     with open(tmp_path / "run.mcap", "rb") as f:
-        for schema, channel, message in make_reader(f).iter_messages():
+        for schema, channel, message in make_reader(f).iter_messages(topics=[POSE_TOPIC, STATE_TOPIC]):
             body = json.loads(message.data)
             if channel.topic == POSE_TOPIC:
                 assert schema.name == POSE_SCHEMA_NAME

@@ -100,7 +100,7 @@ def test_reference_covers_every_key():
     rows = reference_rows()
     keys = {f"{r[0]}.{r[1]}" for r in rows}
     assert "controller.lambda" in keys and "tissue.surface_offset" in keys
-    assert len(rows) == len(keys) == 39
+    assert len(rows) == len(keys) == 40
 
 
 @pytest.mark.parametrize("args", [

@@ -1,0 +1,313 @@
+"""The run's 3D scene in Foxglove's own schemas, for the 3D panel (replay and live).
+
+Channels, protobuf with the schemas foxglove-sdk's typed channels write, on the
+:class:`~telesurg.mcaplog.StateLogWriter`'s context (so the MCAP file and a
+live WebSocket server on that context carry the same messages):
+
+    /telesurg/transforms  foxglove.FrameTransforms  every body, parent -> child, at scene_rate
+    /telesurg/model       foxglove.SceneUpdate      the compiled model's geoms, tip markers and the
+                                                    labels, locked to their bodies; once per second
+                                                    of sim time, so a late viewer or a seek finds them
+    /telesurg/scene       foxglove.SceneUpdate      force arrows and the slave's commanded tip, at scene_rate
+    /telesurg/events      foxglove.Log              run start and end, contact made or lost, divergence
+
+Frames are MuJoCo body names (``world``, ``master/link1``, ...); log_time and
+every timestamp are sim time. Arrows: F_h at the master tip, F_e (the slave
+tip's push on the tissue) at the slave tip, FORCE_SCALE metres per newton.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+
+import foxglove
+import mujoco
+import numpy as np
+from foxglove.channels import FrameTransformsChannel, LogChannel, SceneUpdateChannel
+from foxglove.messages import (
+    ArrowPrimitive,
+    Color,
+    CubePrimitive,
+    CylinderPrimitive,
+    FrameTransform,
+    FrameTransforms,
+    LinePrimitive,
+    Log,
+    LogLevel,
+    Point3,
+    Pose,
+    Quaternion,
+    SceneEntity,
+    SceneUpdate,
+    SpherePrimitive,
+    TextPrimitive,
+    Timestamp,
+    Vector3,
+)
+
+from telesurg.loop import Sample
+from telesurg.model import SIDES, Plant
+from telesurg.scenario import Scenario
+
+TRANSFORMS_TOPIC = "/telesurg/transforms"
+MODEL_TOPIC = "/telesurg/model"
+SCENE_TOPIC = "/telesurg/scene"
+EVENTS_TOPIC = "/telesurg/events"
+WORLD_FRAME = "world"
+
+FORCE_SCALE = 0.01  # m of arrow per N of force
+MODEL_PERIOD = 1.0  # s of sim time between two /telesurg/model messages
+SIDE_COLOURS = {"master": (0.25, 0.55, 1.0, 0.45), "slave": (1.0, 0.55, 0.1, 0.45)}
+OPERATOR_FORCE_COLOUR = (0.2, 0.85, 0.3, 1.0)
+TISSUE_FORCE_COLOUR = (0.95, 0.2, 0.2, 1.0)
+COMMAND_COLOUR = (0.85, 0.3, 0.95, 0.8)
+LABEL_COLOUR = (1.0, 1.0, 1.0, 1.0)
+TIP_MARKER_DIAMETER = 0.075  # m, translucent, around the tip geom
+DEFAULT_GEOM_RGBA = (0.5, 0.5, 0.5, 1.0)  # MuJoCo's: a geom rgba other than this beats its material's
+
+
+class FoxgloveScene:
+    """Writes the 3D scene of one run; call :meth:`write` with every sample the loop makes."""
+
+    def __init__(self, context: foxglove.Context, plant: Plant, scenario: Scenario,
+                 contact_changes: list[tuple[float, bool]] | None = None) -> None:
+        self.plant = plant
+        self.messages = 0
+        self._every = scenario.scene_every
+        self._contact_changes = contact_changes
+        self._pending: list[str] = []  # events for t = 0, logged with the first sample
+        self._transforms = FrameTransformsChannel(TRANSFORMS_TOPIC, context=context)
+        self._model_channel = SceneUpdateChannel(MODEL_TOPIC, context=context)
+        self._scene = SceneUpdateChannel(SCENE_TOPIC, context=context)
+        self._events = LogChannel(EVENTS_TOPIC, context=context)
+        model = plant.model
+        self._data = mujoco.MjData(model)
+        self._bodies = [(b, int(model.body_parentid[b]), body_name(model, b),
+                         body_name(model, int(model.body_parentid[b]))) for b in range(1, model.nbody)]
+        self._model_update = SceneUpdate(entities=list(model_entities(plant)))
+        self._next_model_t = 0.0
+        self._bases = {side: plant.arm(side).base for side in SIDES}
+
+    def write(self, s: Sample) -> None:
+        """Log what this step owes: contact events always, the scene every scene_every steps."""
+        if self._pending:
+            for message in self._pending:
+                self.event(0.0, message)
+            self._pending.clear()
+        changes = self._contact_changes
+        if changes:
+            for t, contact in changes:
+                self.event(t, "contact made" if contact else "contact lost")
+            changes.clear()
+        if s.step % self._every:
+            return
+        stamp = round(s.t * 1e9)
+        if s.t >= self._next_model_t:
+            self._model_channel.log(self._model_update, log_time=stamp)
+            self._next_model_t += MODEL_PERIOD
+            self.messages += 1
+        self._transforms.log(self._frame_transforms(s, stamp), log_time=stamp)
+        self._scene.log(self._dynamic_update(s, stamp), log_time=stamp)
+        self.messages += 2
+
+    def announce(self, message: str) -> None:
+        """An event at t = 0, logged after the first sample (/telesurg/state stays the first channel)."""
+        self._pending.append(message)
+
+    def event(self, t: float, message: str, level: LogLevel = LogLevel.Info) -> None:
+        """One line on /telesurg/events at sim time t."""
+        stamp = round(t * 1e9)
+        self._events.log(Log(timestamp=timestamp(stamp), level=level, message=message, name="telesurg"),
+                         log_time=stamp)
+        self.messages += 1
+
+    def close(self) -> None:
+        for channel in (self._transforms, self._model_channel, self._scene, self._events):
+            channel.close()
+
+    def _frame_transforms(self, s: Sample, stamp: int) -> FrameTransforms:
+        data = self._data
+        data.qpos[:] = s.qpos
+        mujoco.mj_kinematics(self.plant.model, data)
+        xpos, xquat = data.xpos.tolist(), data.xquat.tolist()
+        ts = timestamp(stamp)
+        transforms = []
+        for child, parent, child_name, parent_name in self._bodies:
+            position, quaternion = relative_pose(xpos[parent], xquat[parent], xpos[child], xquat[child])
+            transforms.append(FrameTransform(
+                timestamp=ts, parent_frame_id=parent_name, child_frame_id=child_name,
+                translation=vector(position), rotation=foxglove_quaternion(quaternion)))
+        return FrameTransforms(transforms=transforms)
+
+    def _dynamic_update(self, s: Sample, stamp: int) -> SceneUpdate:
+        ts = timestamp(stamp)
+        master_tip = arm_plane_to_world(self._bases["master"], s.tip_master)
+        slave_tip = arm_plane_to_world(self._bases["slave"], s.tip_slave)
+        # Where the slave is told to go: the master's tip as it arrives, T_f late,
+        # drawn relative to the slave's shoulder (the arms are driven joint to joint).
+        command = arm_plane_to_world(self._bases["slave"], s.remote_tip)
+        arrows = {"operator_force": (master_tip, s.operator_force, OPERATOR_FORCE_COLOUR),
+                  "tissue_force": (slave_tip, s.tissue_force, TISSUE_FORCE_COLOUR)}
+        entities = [
+            SceneEntity(timestamp=ts, frame_id=WORLD_FRAME, id=f"forces/{name}",
+                        arrows=[arrow_primitive(tail, force, colour)] if force_length(force) > 0 else [])
+            for name, (tail, force, colour) in arrows.items()]
+        entities.append(SceneEntity(
+            timestamp=ts, frame_id=WORLD_FRAME, id="slave/command",
+            spheres=[SpherePrimitive(pose=pose(command), size=Vector3(x=0.05, y=0.05, z=0.05),
+                                     color=color(COMMAND_COLOUR))],
+            lines=[LinePrimitive(pose=pose((0.0, 0.0, 0.0)), thickness=0.006,
+                                 points=[Point3(x=a, y=b, z=c) for a, b, c in (slave_tip, command)],
+                                 color=color(COMMAND_COLOUR))]))
+        return SceneUpdate(entities=entities)
+
+
+def model_entities(plant: Plant) -> Iterator[SceneEntity]:
+    """The compiled model drawn as Foxglove primitives: one entity per body with geoms, plus markers.
+
+    Geom types sphere, ellipsoid, capsule, cylinder, box and plane are drawn
+    (meshes, height fields and SDFs are not); colours follow MuJoCo's rule:
+    the geom's rgba if set, else its material's.
+    """
+    model = plant.model
+    by_body: dict[int, dict[str, list]] = {}
+    for g in range(model.ngeom):
+        parts = by_body.setdefault(int(model.geom_bodyid[g]), {"spheres": [], "cylinders": [], "cubes": []})
+        for kind, primitive in geom_primitives(model, g):
+            parts[kind].append(primitive)
+    stamp = timestamp(0)
+    for body, parts in by_body.items():
+        frame = body_name(model, body)
+        yield SceneEntity(timestamp=stamp, frame_id=frame, id=f"model/{frame}", frame_locked=True, **parts)
+    for side in SIDES:
+        arm = plant.arm(side)
+        site_pos = model.site_pos[arm.tip_site].tolist()
+        d = TIP_MARKER_DIAMETER
+        yield SceneEntity(timestamp=stamp, frame_id=body_name(model, int(model.site_bodyid[arm.tip_site])),
+                          id=f"{side}/tip_marker", frame_locked=True,
+                          spheres=[SpherePrimitive(pose=pose(site_pos), size=Vector3(x=d, y=d, z=d),
+                                                   color=color(SIDE_COLOURS[side]))])
+        yield SceneEntity(timestamp=stamp, frame_id=WORLD_FRAME, id=f"{side}/label", frame_locked=True,
+                          texts=[TextPrimitive(pose=pose((arm.base[0], -0.15, arm.base[1] + 0.12)),
+                                               billboard=True, font_size=0.1, text=side,
+                                               color=color(LABEL_COLOUR))])
+
+
+def geom_primitives(model: mujoco.MjModel, g: int) -> list[tuple[str, object]]:
+    """(kind, primitive) pairs drawing geom g in its body's frame; [] for types not drawn."""
+    kind = int(model.geom_type[g])
+    size = model.geom_size[g].tolist()
+    position, quaternion = model.geom_pos[g].tolist(), model.geom_quat[g].tolist()
+    rgba = geom_colour(model, g)
+    at = Pose(position=vector(position), orientation=foxglove_quaternion(quaternion))
+    types = mujoco.mjtGeom
+    if kind == types.mjGEOM_SPHERE:
+        return [("spheres", SpherePrimitive(pose=at, size=vector([2 * size[0]] * 3), color=color(rgba)))]
+    if kind == types.mjGEOM_ELLIPSOID:
+        return [("spheres", SpherePrimitive(pose=at, size=vector([2 * v for v in size]), color=color(rgba)))]
+    if kind == types.mjGEOM_BOX:
+        return [("cubes", CubePrimitive(pose=at, size=vector([2 * v for v in size]), color=color(rgba)))]
+    if kind == types.mjGEOM_PLANE:
+        # An infinite plane (size 0) is drawn 20 m wide; a plane is 1 mm thin.
+        x, y = (size[0] or 10.0), (size[1] or 10.0)
+        return [("cubes", CubePrimitive(pose=at, size=vector((2 * x, 2 * y, 0.001)), color=color(rgba)))]
+    if kind in (types.mjGEOM_CYLINDER, types.mjGEOM_CAPSULE):
+        radius, half = size[0], size[1]
+        out: list[tuple[str, object]] = [("cylinders", CylinderPrimitive(
+            pose=at, size=vector((2 * radius, 2 * radius, 2 * half)), bottom_scale=1.0, top_scale=1.0,
+            color=color(rgba)))]
+        if kind == types.mjGEOM_CAPSULE:  # a cylinder with a sphere at each end of its z axis
+            for end in (-half, half):
+                centre = [p + o for p, o in zip(position, rotate(quaternion, (0.0, 0.0, end)))]
+                out.append(("spheres", SpherePrimitive(
+                    pose=Pose(position=vector(centre), orientation=foxglove_quaternion(quaternion)),
+                    size=vector([2 * radius] * 3), color=color(rgba))))
+        return out
+    return []
+
+
+def geom_colour(model: mujoco.MjModel, g: int) -> tuple[float, float, float, float]:
+    rgba = tuple(model.geom_rgba[g].tolist())
+    material = int(model.geom_matid[g])
+    if material >= 0 and np.allclose(rgba, DEFAULT_GEOM_RGBA):
+        return tuple(model.mat_rgba[material].tolist())
+    return rgba
+
+
+def body_name(model: mujoco.MjModel, body: int) -> str:
+    return model.body(body).name or (WORLD_FRAME if body == 0 else f"body{body}")
+
+
+def timestamp(nanoseconds: int) -> Timestamp:
+    return Timestamp(nanoseconds // 1_000_000_000, nanoseconds % 1_000_000_000)
+
+
+def vector(v) -> Vector3:
+    return Vector3(x=v[0], y=v[1], z=v[2])
+
+
+def pose(position) -> Pose:
+    return Pose(position=vector(position), orientation=Quaternion(x=0.0, y=0.0, z=0.0, w=1.0))
+
+
+def color(rgba) -> Color:
+    return Color(r=rgba[0], g=rgba[1], b=rgba[2], a=rgba[3])
+
+
+def foxglove_quaternion(wxyz) -> Quaternion:
+    """MuJoCo's (w, x, y, z) as Foxglove's x, y, z, w message."""
+    return Quaternion(x=wxyz[1], y=wxyz[2], z=wxyz[3], w=wxyz[0])
+
+
+def arrow_primitive(tail, force: tuple[float, float], rgba) -> ArrowPrimitive:
+    """An arrow from tail along an arm-plane force (horizontal, vertical), FORCE_SCALE m/N long."""
+    length = force_length(force) * FORCE_SCALE
+    head = min(0.05, 0.3 * length)
+    return ArrowPrimitive(pose=Pose(position=vector(tail), orientation=foxglove_quaternion(
+        arrow_quaternion(force))), shaft_length=length - head, shaft_diameter=0.012,
+        head_length=head, head_diameter=0.035, color=color(rgba))
+
+
+# -- pure maths: arm plane to world, quaternions (w, x, y, z, MuJoCo's order) --
+
+
+def arm_plane_to_world(base: tuple[float, float], point: tuple[float, float]) -> tuple[float, float, float]:
+    """A point in an arm's plane (horizontal, vertical, from its shoulder) in the world (the x-z plane)."""
+    return (base[0] + point[0], 0.0, base[1] + point[1])
+
+
+def force_length(force: tuple[float, float]) -> float:
+    return math.hypot(force[0], force[1])
+
+
+def arrow_quaternion(direction: tuple[float, float]) -> tuple[float, float, float, float]:
+    """The rotation about world y taking +x (a Foxglove arrow's axis) to (dx, 0, dz)."""
+    angle = math.atan2(-direction[1], direction[0])  # about +y, x turns towards -z
+    return (math.cos(angle / 2), 0.0, math.sin(angle / 2), 0.0)
+
+
+def quaternion_multiply(a, b) -> tuple[float, float, float, float]:
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return (aw * bw - ax * bx - ay * by - az * bz,
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw)
+
+
+def conjugate(q) -> tuple[float, float, float, float]:
+    return (q[0], -q[1], -q[2], -q[3])
+
+
+def rotate(q, v) -> tuple[float, float, float]:
+    """v rotated by the unit quaternion q."""
+    _, x, y, z = quaternion_multiply(quaternion_multiply(q, (0.0, *v)), conjugate(q))
+    return (x, y, z)
+
+
+def relative_pose(parent_pos, parent_quat, child_pos, child_quat):
+    """The child's pose in its parent's frame, from both world poses: (position, quaternion)."""
+    inverse = conjugate(parent_quat)
+    offset = (child_pos[0] - parent_pos[0], child_pos[1] - parent_pos[1], child_pos[2] - parent_pos[2])
+    return rotate(inverse, offset), quaternion_multiply(inverse, child_quat)

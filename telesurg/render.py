@@ -1,0 +1,526 @@
+"""Offscreen video of a logged run: ``telesurg render RUN`` and ``telesurg run --video``.
+
+The log's /telesurg/pose is sampled at the video's frame times (sim time =
+frame / fps * speed, linear between logged samples) and written into the
+model attached to the log as model.xml, never the MJCF on disk, so a video
+always shows the model the run used. Forces and the sync error come from
+/telesurg/state the same way. Frames are rendered offscreen (``MUJOCO_GL``,
+egl by default; :mod:`telesurg.offscreen` picks it before mujoco is imported)
+and encoded to H.264 MP4 by imageio-ffmpeg's ffmpeg.
+
+What a frame shows: both arms, labelled; the tissue on its stand, its surface
+beating and dented under the slave tip (the ``tissue`` height field, written
+every frame); the external force on each tip as an arrow (F_h on the master,
+-F_e on the slave, FORCE_SCALE m per N); an overlay with sim time, delays and
+|sync_error|.
+
+Layout: I/O on top (render_video, the encoder), MuJoCo glue below
+(OffscreenScene), pure maths at the bottom.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import imageio_ffmpeg
+import mujoco
+import numpy as np
+
+from telesurg.mcaplog import LogError, read_pose_log, read_state_log, resolve_log_path
+
+DEFAULT_CAMERA = "video"  # the MJCF camera used unless --camera says otherwise
+FREE_CAMERA = "free"  # MuJoCo's free camera, framed by the MJCF's <statistic> and <global>
+FRAMING_ASPECT = 16 / 9  # cameras are framed for this; narrower frames widen fovy to keep the width
+FORCE_SCALE = 0.01  # m of arrow per N of force
+MAX_FPS = 240.0
+MAX_SPEED = 100.0
+MAX_SIZE = 4096  # pixels, either side
+#: x264 settings: "veryfast" keeps encoding off the critical path on 2 cores; crf 20 is
+#: visually lossless for flat-shaded scenes.
+X264_OPTIONS = ("-preset", "veryfast", "-crf", "20", "-movflags", "+faststart", "-f", "mp4")
+
+OPERATOR_COLOUR = (0.96, 0.55, 0.12, 1.0)
+TISSUE_FORCE_COLOUR = (0.16, 0.47, 0.92, 1.0)
+LABEL_COLOUR = (0.12, 0.13, 0.16)
+TRAY_COLOUR = (0.74, 0.76, 0.79, 1.0)
+TRAY_HALF_THICKNESS = 0.012  # m
+COLUMN_HALF_WIDTH = 0.06  # m, like the arms' pedestals
+TISSUE_THICKNESS = 0.14  # m, drawn tissue from its stand to the surface under the tip at t = 0
+DENT_RADIUS = 0.055  # m, standard deviation of the drawn dent around the slave tip
+
+
+class RenderError(RuntimeError):
+    """Rendering or encoding failed (no GL context, ffmpeg died, ...)."""
+
+
+class RenderSettingsError(ValueError):
+    """A video option the log or the renderer cannot honour; the message names the option."""
+
+
+@dataclass(frozen=True)
+class VideoSettings:
+    fps: float = 30.0  # video frames per second
+    width: int = 1280  # pixels
+    height: int = 720
+    camera: str | None = None  # MJCF camera name, "free", or None for DEFAULT_CAMERA
+    speed: float = 1.0  # sim seconds per video second
+
+    def check(self) -> None:
+        """Raise RenderSettingsError naming the first option out of range."""
+        if not (math.isfinite(self.fps) and 0 < self.fps <= MAX_FPS):
+            raise RenderSettingsError(f"--fps {self.fps:g}: must be a number > 0 and <= {MAX_FPS:g}")
+        if not (math.isfinite(self.speed) and 0 < self.speed <= MAX_SPEED):
+            raise RenderSettingsError(f"--speed {self.speed:g}: must be a number > 0 and <= {MAX_SPEED:g}")
+        for name, value in (("width", self.width), ("height", self.height)):
+            if not (16 <= value <= MAX_SIZE and value % 2 == 0):
+                raise RenderSettingsError(
+                    f"--{name} {value}: must be an even number of pixels from 16 to {MAX_SIZE} (H.264)")
+
+
+@dataclass(frozen=True)
+class RenderResult:
+    path: Path
+    frames: int
+    wall_seconds: float
+    backend: str  # MUJOCO_GL used
+
+    @property
+    def frames_per_second(self) -> float:
+        return self.frames / self.wall_seconds if self.wall_seconds > 0 else math.inf
+
+
+def default_video_path(run: str | Path) -> Path:
+    """video.mp4 next to the run's run.mcap."""
+    return resolve_log_path(run).parent / "video.mp4"
+
+
+def render_video(
+    run: str | Path,
+    out: str | Path | None = None,
+    settings: VideoSettings = VideoSettings(),
+    progress: bool | None = None,
+) -> RenderResult:
+    """Render a run directory's (or .mcap file's) log to an H.264 MP4; see the module doc.
+
+    Raises LogError for a missing or unreadable log, RenderSettingsError for
+    options the log cannot serve (e.g. a pose rate below fps / speed),
+    RenderError when rendering or encoding fails. The video is written to a
+    temporary file first, so ``out`` is either complete or untouched.
+    """
+    settings.check()
+    path = resolve_log_path(run)
+    poses = read_pose_log(path)
+    states = read_state_log(path)
+    try:
+        scenario = states.scenario()
+    except (KeyError, ValueError, TypeError) as exc:
+        raise LogError(f"{path}: no readable scenario metadata ({type(exc).__name__}: {exc})") from None
+    check_pose_rate(poses.t, settings.fps, settings.speed, path)
+    try:
+        model = mujoco.MjModel.from_xml_string(poses.model_xml())
+    except ValueError as exc:
+        raise LogError(f"{path}: model.xml does not compile ({exc})".replace("\n", " ")) from None
+    if poses.qpos.shape[1] != model.nq:
+        raise LogError(f"{path}: /telesurg/pose holds {poses.qpos.shape[1]} joint positions, "
+                       f"model.xml has nq = {model.nq}")
+
+    times = frame_times(poses.t[0], poses.t[-1], settings.fps, settings.speed)
+    qpos = resample(poses.t, poses.qpos, times)
+    forces_master = resample(states.t, states["operator_force"], times)
+    forces_slave = -resample(states.t, states["tissue_force"], times)  # what the slave tip feels
+    sync = np.linalg.norm(resample(states.t, states["sync_error"], times), axis=1)
+    delays = (scenario.channel.forward_delay, scenario.channel.backward_delay)
+
+    out_path = Path(out) if out is not None else path.parent / "video.mp4"
+    out_path.parent.mkdir(parents=True, exist_ok=True)
+    partial = out_path.with_name(out_path.name + ".partial")
+    backend = os.environ.get("MUJOCO_GL", "egl").lower()
+    start = time.perf_counter()
+    scene = OffscreenScene(model, settings.width, settings.height, settings.camera,
+                           attached=scenario.tissue.contact == "attached",
+                           rest_height=float(poses.tissue_position[0, 2]))
+    bar = _progress(len(times), progress)
+    try:
+        with _Encoder(partial, settings.width, settings.height, settings.fps) as encoder:
+            for i, t in enumerate(times):
+                frame = scene.frame(qpos[i], forces_master[i], forces_slave[i],
+                                    overlay_text(t, delays, sync[i], settings.speed))
+                encoder.write(frame)
+                if bar is not None:
+                    bar.update()
+        os.replace(partial, out_path)
+    finally:
+        scene.close()
+        if bar is not None:
+            bar.close()
+        partial.unlink(missing_ok=True)
+    return RenderResult(out_path, len(times), time.perf_counter() - start, backend)
+
+
+def check_pose_rate(t: np.ndarray, fps: float, speed: float, path: Path) -> None:
+    """Refuse a video whose frames are closer in sim time than the logged poses."""
+    if len(t) < 2:
+        return
+    interval = float(np.median(np.diff(t)))
+    needed = required_pose_rate(fps, speed)
+    if interval * needed > 1.0 + 1e-6:
+        raise RenderSettingsError(
+            f"--fps {fps:g} at --speed {speed:g} needs /telesurg/pose at >= {needed:g} Hz, "
+            f"{path} has {1.0 / interval:g} Hz (lower --fps, raise --speed, or rerun with "
+            f"--set simulation.pose_rate={math.ceil(needed):d})")
+
+
+def overlay_text(t: float, delays: tuple[float, float], sync_norm: float, speed: float) -> tuple[str, str]:
+    """Left and right columns of the top-left overlay."""
+    rate = "" if speed == 1.0 else f"   ({speed:g}x)"
+    return ("sim time\ndelay T_f / T_b\n|sync error|",
+            f"{t:6.2f} s{rate}\n{delays[0] * 1e3:g} / {delays[1] * 1e3:g} ms\n{sync_norm:.4f} rad")
+
+
+def _progress(total: int, enabled: bool | None):
+    if enabled is None:
+        enabled = sys.stderr.isatty()
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="frame", desc="rendering", dynamic_ncols=True, leave=False)
+
+
+class _Encoder:
+    """RGB frames into ffmpeg's libx264 (imageio-ffmpeg), as a context manager."""
+
+    def __init__(self, path: Path, width: int, height: int, fps: float) -> None:
+        self._writer = imageio_ffmpeg.write_frames(
+            str(path), (width, height), fps=fps, codec="libx264", quality=None, pix_fmt_in="rgb24",
+            pix_fmt_out="yuv420p", macro_block_size=2, ffmpeg_log_level="error",
+            output_params=list(X264_OPTIONS))
+        try:
+            self._writer.send(None)  # starts ffmpeg
+        except (OSError, RuntimeError) as exc:
+            raise RenderError(f"cannot start ffmpeg: {exc}") from None
+
+    def write(self, frame: np.ndarray) -> None:
+        try:
+            self._writer.send(frame)
+        except (OSError, RuntimeError) as exc:
+            raise RenderError(f"ffmpeg failed: {str(exc).strip().splitlines()[-1]}") from None
+
+    def __enter__(self) -> _Encoder:
+        return self
+
+    def __exit__(self, exc_type, *exc: object) -> None:
+        try:
+            self._writer.close()
+        except (OSError, RuntimeError) as err:
+            if exc_type is None:
+                raise RenderError(f"ffmpeg failed: {err}") from None
+
+
+# --- MuJoCo glue -------------------------------------------------------------------------------------
+
+
+def _gl_context(width: int, height: int):
+    """An offscreen GL context of the MUJOCO_GL backend, chosen here rather than at mujoco's import."""
+    backend = os.environ.get("MUJOCO_GL", "egl").lower()
+    try:
+        if backend == "egl":
+            from mujoco.egl import GLContext
+        elif backend == "osmesa":
+            from mujoco.osmesa import GLContext
+        else:
+            GLContext = mujoco.GLContext
+        context = GLContext(width, height)
+        context.make_current()
+    except Exception as exc:  # ImportError, RuntimeError, OpenGL errors: all mean "no context"
+        raise RenderError(f"cannot create an offscreen OpenGL context with MUJOCO_GL={backend}: "
+                          f"{type(exc).__name__}: {exc}".replace("\n", " ")) from None
+    return context
+
+
+class OffscreenScene:
+    """One log's model, rendered offscreen: joint positions and tip forces in, RGB frames out."""
+
+    def __init__(self, model: mujoco.MjModel, width: int, height: int, camera: str | None,
+                 attached: bool, rest_height: float) -> None:
+        self.model, self.width, self.height = model, width, height
+        self.data = mujoco.MjData(model)
+        self.camera = _camera(model, camera, width / height)
+        self.attached = attached
+        self.rest_height = rest_height  # m, tissue surface under the slave tip at t = 0
+        model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)
+        model.vis.global_.offheight = max(model.vis.global_.offheight, height)
+        self._gl = _gl_context(width, height)
+        self.context = mujoco.MjrContext(model, font_scale(height))
+        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self.context)
+        self.scene = mujoco.MjvScene(model, maxgeom=model.ngeom + 32)
+        if _optional_id(model, mujoco.mjtObj.mjOBJ_GEOM, "backdrop") is not None:
+            self.scene.flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = 0  # hidden by the backdrop; 10-20% of a frame
+        self.option = mujoco.MjvOption()
+        self.option.sitegroup[:] = 0  # sites are for the code, not the audience
+        self._perturb = mujoco.MjvPerturb()
+        self._rect = mujoco.MjrRect(0, 0, width, height)
+        self._pixels = np.empty((height, width, 3), dtype=np.uint8)
+        self._frame = np.empty_like(self._pixels)
+        self._tips = [_optional_id(model, mujoco.mjtObj.mjOBJ_SITE, f"{s}/tip") for s in ("master", "slave")]
+        self._shoulders = [_optional_id(model, mujoco.mjtObj.mjOBJ_BODY, f"{s}/link1")
+                           for s in ("master", "slave")]
+        tip_geom = _optional_id(model, mujoco.mjtObj.mjOBJ_GEOM, "slave/tip")
+        self._tip_radius = float(model.geom_size[tip_geom][0]) if tip_geom is not None else 0.0
+        self._surface = _TissueSurface.find(model)
+        if self._surface is not None:
+            # The height field replaces the static ellipsoid in the video.
+            self.option.geomgroup[int(model.geom_group[self._surface.geom])] = 1
+            ellipsoid = _optional_id(model, mujoco.mjtObj.mjOBJ_GEOM, "tissue")
+            if ellipsoid is not None:
+                model.geom_group[ellipsoid] = mujoco.mjNGROUP - 1
+                self.option.geomgroup[mujoco.mjNGROUP - 1] = 0
+        floor = _optional_id(model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
+        self._floor_height = float(model.geom_pos[floor][2]) if floor is not None else None
+        self._stand_top = rest_height
+        pedestal = _optional_id(model, mujoco.mjtObj.mjOBJ_MATERIAL, "pedestal")
+        self._column_colour = tuple(model.mat_rgba[pedestal]) if pedestal is not None else TRAY_COLOUR
+
+    def frame(self, qpos: np.ndarray, force_master: np.ndarray, force_slave: np.ndarray,
+              overlay: tuple[str, str]) -> np.ndarray:
+        """Render one frame: (height, width, 3) uint8, top row first (overwritten by the next call)."""
+        m, d = self.model, self.data
+        d.qpos[:] = qpos
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        mujoco.mj_camlight(m, d)
+        if self._surface is not None:
+            self._shape_tissue()
+        mujoco.mjv_updateScene(m, d, self.option, self._perturb, self.camera,
+                               mujoco.mjtCatBit.mjCAT_ALL, self.scene)
+        if self._surface is not None and self._floor_height is not None:
+            self._add_stand()
+        for site, force, colour in zip(self._tips, (force_master, force_slave),
+                                       (OPERATOR_COLOUR, TISSUE_FORCE_COLOUR)):
+            if site is not None:
+                self._add_arrow(d.site_xpos[site], force, colour)
+        mujoco.mjr_render(self._rect, self.scene, self.context)
+        self._draw_text(overlay)
+        mujoco.mjr_readPixels(self._pixels, None, self._rect, self.context)
+        np.copyto(self._frame, self._pixels[::-1])  # OpenGL's rows start at the bottom
+        return self._frame
+
+    def close(self) -> None:
+        self.context.free()
+        self._gl.free()
+
+    def _shape_tissue(self) -> None:
+        """Write the tissue surface for this frame: at rest, beating (unilateral) and dented under the tip."""
+        s, m, d = self._surface, self.model, self.data
+        body = d.xpos[m.geom_bodyid[s.geom]]
+        lowered = self._tip_radius  # draw the surface under the tip ball, not through its centre
+        self._stand_top = self.rest_height - lowered - TISSUE_THICKNESS
+        # The height field's frame sits just under the stand's top whatever the tissue body does,
+        # so its side walls stay hidden in the stand; the heights below are world heights anyway.
+        d.geom_xpos[s.geom][2] = self._stand_top - 0.5 * TRAY_HALF_THICKNESS
+        tip = d.site_xpos[self._tips[1]] if self._tips[1] is not None else body
+        if self.attached:  # the surface follows the tip (the tissue body is servoed to it)
+            level, contact = self.rest_height, body[2]
+        else:  # the heart surface beats; the tip dents it only while pressing in
+            level, contact = body[2], min(body[2], tip[2])
+        heights = tissue_heights(s.x, s.y, TISSUE_THICKNESS, self.rest_height - lowered, level - lowered,
+                                 contact - lowered, tip[0] - d.geom_xpos[s.geom][0], DENT_RADIUS)
+        elevation = (heights - d.geom_xpos[s.geom][2]) / s.elevation_range
+        m.hfield_data[s.address:s.address + heights.size] = np.clip(elevation, 0.0, 1.0).ravel()
+        mujoco.mjr_uploadHField(m, self.context, s.hfield)
+
+    def _add_stand(self) -> None:
+        """The tissue's stand: a box from the floor to the drawn tissue's base, under its rest pose."""
+        s, d = self._surface, self.data
+        centre = d.geom_xpos[s.geom]
+        top, bottom = self._stand_top, self._floor_height
+        tray_bottom = top - 2 * TRAY_HALF_THICKNESS
+        if tray_bottom <= bottom:
+            return
+        for half, middle, colour in (
+                ((s.half_size[0] + 0.02, s.half_size[1] + 0.02, TRAY_HALF_THICKNESS),
+                 top - TRAY_HALF_THICKNESS, TRAY_COLOUR),
+                ((COLUMN_HALF_WIDTH, COLUMN_HALF_WIDTH, (tray_bottom - bottom) / 2),
+                 (tray_bottom + bottom) / 2, self._column_colour)):
+            geom = self._new_geom()
+            if geom is None:
+                return
+            mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_BOX, np.array(half),
+                                np.array([centre[0], centre[1], middle]), np.eye(3).ravel(),
+                                np.array(colour, dtype=np.float32))
+
+    def _add_arrow(self, tip: np.ndarray, force: np.ndarray, colour: tuple) -> None:
+        vector = np.array([force[0], 0.0, force[1]]) * FORCE_SCALE  # arm plane (horizontal, vertical) -> x, z
+        if np.linalg.norm(vector) < 0.005:
+            return
+        geom = self._new_geom()
+        if geom is None:
+            return
+        mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_ARROW, np.zeros(3), np.zeros(3), np.zeros(9),
+                            np.array(colour, dtype=np.float32))
+        mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_ARROW, 0.014, tip, tip + vector)
+        geom.emission = 0.25
+
+    def _new_geom(self):
+        scene = self.scene
+        if scene.ngeom >= scene.maxgeom:
+            return None
+        scene.ngeom += 1
+        return scene.geoms[scene.ngeom - 1]
+
+    def _draw_text(self, overlay: tuple[str, str]) -> None:
+        con, rect = self.context, self._rect
+        glcam = self.scene.camera[0]
+        for body, label in zip(self._shoulders, ("master", "slave")):
+            if body is None:
+                continue
+            anchor = self.data.xpos[body] + np.array([0.5, 0.0, 0.3])
+            where = project(anchor, np.asarray(glcam.pos), np.asarray(glcam.forward), np.asarray(glcam.up),
+                            glcam.frustum_near, glcam.frustum_bottom, glcam.frustum_top,
+                            self.width / self.height)
+            if where is None:
+                continue
+            text_width = sum(con.charWidthBig[ord(c)] for c in label) / self.width
+            mujoco.mjr_text(mujoco.mjtFont.mjFONT_BIG, label, con, where[0] - text_width / 2, where[1],
+                            *LABEL_COLOUR)
+        # mjr_text places text in the viewport of the last call: labels before the overlays.
+        mujoco.mjr_overlay(mujoco.mjtFont.mjFONT_NORMAL, mujoco.mjtGridPos.mjGRID_TOPLEFT, rect,
+                           overlay[0], overlay[1], con)
+        mujoco.mjr_overlay(mujoco.mjtFont.mjFONT_NORMAL, mujoco.mjtGridPos.mjGRID_BOTTOMRIGHT, rect,
+                           "arrows: force on each tip\norange: operator F_h\nblue: tissue -F_e",
+                           f"{0.1 / FORCE_SCALE:g} N = 10 cm\n\n", con)
+
+
+@dataclass(frozen=True)
+class _TissueSurface:
+    """The ``tissue`` height field of the scene and its grid, if the model has one."""
+
+    hfield: int
+    geom: int
+    address: int  # into model.hfield_data
+    x: np.ndarray  # (ncol,) m, grid in the geom frame
+    y: np.ndarray  # (nrow,)
+    half_size: tuple[float, float]
+    elevation_range: float  # m, elevation 1 above the geom frame
+
+    @classmethod
+    def find(cls, model: mujoco.MjModel) -> _TissueSurface | None:
+        hfield = _optional_id(model, mujoco.mjtObj.mjOBJ_HFIELD, "tissue")
+        geom = _optional_id(model, mujoco.mjtObj.mjOBJ_GEOM, "tissue/surface")
+        if hfield is None or geom is None or model.geom_dataid[geom] != hfield:
+            return None
+        size = model.hfield_size[hfield]
+        return cls(hfield, geom, int(model.hfield_adr[hfield]),
+                   np.linspace(-size[0], size[0], int(model.hfield_ncol[hfield])),
+                   np.linspace(-size[1], size[1], int(model.hfield_nrow[hfield])),
+                   (float(size[0]), float(size[1])), float(size[2]))
+
+
+def _optional_id(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str) -> int | None:
+    i = mujoco.mj_name2id(model, kind, name)
+    return None if i < 0 else i
+
+
+def _camera(model: mujoco.MjModel, name: str | None, aspect: float) -> mujoco.MjvCamera:
+    """The named MJCF camera (DEFAULT_CAMERA if None, else the free camera), framed for ``aspect``."""
+    names = [model.camera(i).name for i in range(model.ncam)]
+    if name is None:
+        name = DEFAULT_CAMERA if DEFAULT_CAMERA in names else FREE_CAMERA
+    camera = mujoco.MjvCamera()
+    if name == FREE_CAMERA:
+        mujoco.mjv_defaultFreeCamera(model, camera)
+        model.vis.global_.fovy = widened_fovy(model.vis.global_.fovy, aspect)
+        return camera
+    if name not in names:
+        allowed = ", ".join(repr(n) for n in [*names, FREE_CAMERA])
+        raise RenderSettingsError(f"--camera {name!r}: not a camera of the logged model; allowed: {allowed}")
+    camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
+    camera.fixedcamid = names.index(name)
+    model.cam_fovy[camera.fixedcamid] = widened_fovy(model.cam_fovy[camera.fixedcamid], aspect)
+    return camera
+
+
+# --- pure maths --------------------------------------------------------------------------------------
+
+
+def required_pose_rate(fps: float, speed: float) -> float:
+    """Pose samples per sim second a video needs: one per frame, frames speed / fps sim seconds apart."""
+    return fps / speed
+
+
+def frame_times(start: float, end: float, fps: float, speed: float) -> np.ndarray:
+    """Sim time of every frame: start + i speed / fps, for each that is <= end."""
+    step = speed / fps
+    count = int(math.floor((end - start) / step + 1e-9)) + 1
+    return start + step * np.arange(count)
+
+
+def resample(t: np.ndarray, values: np.ndarray, at: np.ndarray) -> np.ndarray:
+    """values (n, k) sampled at times t (n,), linearly interpolated at ``at`` (held beyond the ends)."""
+    values = np.asarray(values, dtype=float).reshape(len(t), -1)
+    if len(t) == 1:
+        return np.repeat(values, len(at), axis=0)
+    i = np.clip(np.searchsorted(t, at, side="right") - 1, 0, len(t) - 2)
+    w = np.clip((at - t[i]) / (t[i + 1] - t[i]), 0.0, 1.0)[:, None]
+    return values[i] * (1.0 - w) + values[i + 1] * w
+
+
+def tissue_heights(x: np.ndarray, y: np.ndarray, thickness: float, rest: float, level: float,
+                   contact: float, tip_x: float, dent_radius: float) -> np.ndarray:
+    """World heights (len(y), len(x)) of the drawn tissue over a grid centred on the tissue.
+
+    The tissue is an elliptical dome over the grid's rectangle, rising from
+    its base (rest - thickness, where the stand is) to ``level`` at the centre;
+    outside the ellipse it sinks 1 cm below the base, hidden in the stand. The
+    rim stays on the base, so a beat (``level`` != ``rest``) swells the dome.
+    Under the tip the surface is displaced to ``contact`` by a Gaussian bump of
+    standard deviation ``dent_radius``, tapered to zero at the rim; it never
+    sinks below 1 cm above the base.
+    """
+    half_x, half_y = abs(x[-1]), abs(y[-1])
+    xx, yy = np.meshgrid(x, y)
+    inside = np.clip(1.0 - (xx / half_x) ** 2 - (yy / half_y) ** 2, 0.0, None)
+    base = rest - thickness
+    heights = base + np.sqrt(inside) * (level - base)
+    taper_at_tip = max(1.0 - (tip_x / half_x) ** 2, 1e-3)
+    under_tip = base + math.sqrt(taper_at_tip) * (level - base)
+    bump = np.exp(-((xx - tip_x) ** 2 + yy ** 2) / (2.0 * dent_radius ** 2)) * inside / taper_at_tip
+    heights += (contact - under_tip) * bump
+    heights = np.maximum(heights, base + 0.01 * np.sqrt(inside))  # pressed flat, never through the stand
+    return np.where(inside > 0.0, heights, base - 0.01)
+
+
+def font_scale(height: int) -> int:
+    """MuJoCo font scale (percent) for a frame ``height`` pixels tall: text about 1/30 of the height."""
+    return 100 if height <= 540 else 150 if height <= 800 else 200
+
+
+def widened_fovy(fovy: float, aspect: float, framing_aspect: float = FRAMING_ASPECT) -> float:
+    """Vertical field of view (deg) that keeps a camera's horizontal extent in a narrower frame."""
+    if aspect >= framing_aspect:
+        return float(fovy)
+    half = math.radians(fovy) / 2
+    return math.degrees(2 * math.atan(math.tan(half) * framing_aspect / aspect))
+
+
+def project(point: np.ndarray, eye: np.ndarray, forward: np.ndarray, up: np.ndarray, near: float,
+            bottom: float, top: float, aspect: float) -> tuple[float, float] | None:
+    """Viewport coordinates (0..1, origin bottom left) of a world point seen by a perspective camera.
+
+    The camera is MuJoCo's mjvGLCamera (frustum at the near plane, centred
+    horizontally, half-width aspect * half-height); None behind the camera.
+    """
+    offset = point - eye
+    depth = float(offset @ forward)
+    if depth <= 0:
+        return None
+    right = np.cross(forward, up)
+    half_height = (top - bottom) / 2
+    x = float(offset @ right) * near / depth
+    y = float(offset @ up) * near / depth
+    return 0.5 + x / (2 * aspect * half_height), (y - bottom) / (top - bottom)

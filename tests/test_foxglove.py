@@ -1,0 +1,244 @@
+"""The Foxglove 3D scene and the live view: real MCAP files, a real WebSocket server on 127.0.0.1."""
+
+import dataclasses
+import json
+import re
+import struct
+import subprocess
+import sys
+import time
+from collections import Counter
+
+import mujoco
+import numpy as np
+import pytest
+from mcap.decoder import DecoderFactory as McapDecoderFactory
+from mcap.reader import make_reader
+from mcap_protobuf.decoder import DecoderFactory as ProtobufDecoderFactory
+
+from telesurg.foxglove_scene import (
+    EVENTS_TOPIC,
+    MODEL_TOPIC,
+    SCENE_TOPIC,
+    TRANSFORMS_TOPIC,
+    WORLD_FRAME,
+    quaternion_multiply,
+    rotate,
+)
+from telesurg.mcaplog import POSE_TOPIC, STATE_TOPIC
+from telesurg.model import build_plant
+from telesurg.runner import simulate
+from telesurg.scenario import load_scenario
+
+FOXGLOVE_SCHEMAS = {TRANSFORMS_TOPIC: "foxglove.FrameTransforms", MODEL_TOPIC: "foxglove.SceneUpdate",
+                    SCENE_TOPIC: "foxglove.SceneUpdate", EVENTS_TOPIC: "foxglove.Log"}
+
+
+class JsonDecoderFactory(McapDecoderFactory):
+    def decoder_for(self, message_encoding, schema):
+        return json.loads if message_encoding == "json" else None
+
+
+@pytest.fixture(scope="module")
+def beating_run(tmp_path_factory):
+    """3 s against a surface beating hard enough that the tip loses and regains contact."""
+    out = tmp_path_factory.mktemp("scene")
+    scenario = load_scenario(None, ['tissue.contact="unilateral"', "simulation.duration=3",
+                                    "tissue.surface_amplitude=0.01", "tissue.surface_omega=6"])
+    result = simulate(scenario, out, progress=False)
+    assert result.status == "ok"
+    messages = []
+    with open(out / "run.mcap", "rb") as f:
+        reader = make_reader(f, decoder_factories=[ProtobufDecoderFactory(), JsonDecoderFactory()])
+        for schema, channel, message, decoded in reader.iter_decoded_messages():
+            messages.append((schema, channel, message, decoded))
+    return out, scenario, messages
+
+
+def test_every_message_decodes_with_the_schemas_foxglove_expects(beating_run):
+    out, scenario, messages = beating_run
+    counts = Counter(channel.topic for _, channel, _, _ in messages)
+    for schema, channel, _, _ in messages:
+        if channel.topic in FOXGLOVE_SCHEMAS:
+            assert (schema.name, schema.encoding, channel.message_encoding) == (
+                FOXGLOVE_SCHEMAS[channel.topic], "protobuf", "protobuf")
+    # 3 s at 50 Hz (scene), 100 Hz (state, pose), the model once per second.
+    assert counts[TRANSFORMS_TOPIC] == counts[SCENE_TOPIC] == 150
+    assert counts[STATE_TOPIC] == counts[POSE_TOPIC] == 300
+    assert counts[MODEL_TOPIC] == 3
+    with open(out / "run.mcap", "rb") as f:
+        summary = make_reader(f).get_summary()
+    assert sum(summary.statistics.channel_message_counts.values()) == len(messages)
+
+
+def test_events_say_when_contact_is_made_and_lost_and_when_the_run_starts_and_ends(beating_run):
+    _, _, messages = beating_run
+    events = [(m.log_time, d.message) for _, c, m, d in messages if c.topic == EVENTS_TOPIC]
+    texts = [text for _, text in events]
+    assert texts[0].startswith("run started") and texts[-1] == "run finished at t = 3.000 s"
+    assert "contact made" in texts and "contact lost" in texts
+    assert [t for t, _ in events] == sorted(t for t, _ in events)
+
+
+def test_every_entity_frame_has_a_chain_of_transforms_to_the_world(beating_run):
+    _, _, messages = beating_run
+    parents = {}
+    for _, channel, _, decoded in messages:
+        if channel.topic == TRANSFORMS_TOPIC:
+            for tf in decoded.transforms:
+                parents[tf.child_frame_id] = tf.parent_frame_id
+    frames = {e.frame_id for _, c, _, d in messages if c.topic in (MODEL_TOPIC, SCENE_TOPIC)
+              for e in d.entities}
+    assert {"master/link2", "slave/link2", "tissue", WORLD_FRAME} <= frames
+    for frame in frames:
+        seen = [frame]
+        while seen[-1] != WORLD_FRAME:
+            assert seen[-1] in parents, f"{frame}: no transform from {seen[-1]}"
+            seen.append(parents[seen[-1]])
+            assert len(seen) < 20
+
+
+def test_transforms_compose_to_mujocos_body_poses(beating_run):
+    """Chaining the logged parent->child transforms (x, y, z, w) gives MuJoCo's xpos/xquat.
+
+    Both come from the same doubles (the run's own compiled model, not model.xml,
+    whose 6 printed digits move bodies by ~1e-6 m) through a few quaternion products: 1e-12.
+    """
+    _, scenario, messages = beating_run
+    model = build_plant(scenario).model
+    data = mujoco.MjData(model)
+    poses = {m.log_time: d for _, c, m, d in messages if c.topic == POSE_TOPIC}
+    last = [(m.log_time, d) for _, c, m, d in messages if c.topic == TRANSFORMS_TOPIC][-1]
+    stamp, transforms = last
+    data.qpos[:] = poses[stamp]["qpos"]
+    mujoco.mj_kinematics(model, data)
+    local = {tf.child_frame_id: (tf.parent_frame_id, (tf.translation.x, tf.translation.y, tf.translation.z),
+                                 (tf.rotation.w, tf.rotation.x, tf.rotation.y, tf.rotation.z))
+             for tf in transforms.transforms}
+
+    def world(frame):
+        if frame == WORLD_FRAME:
+            return (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0)
+        parent, p, q = local[frame]
+        pp, pq = world(parent)
+        return tuple(a + b for a, b in zip(pp, rotate(pq, p))), quaternion_multiply(pq, q)
+
+    for body in range(1, model.nbody):
+        position, quaternion = world(model.body(body).name)
+        np.testing.assert_allclose(position, data.xpos[body], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(quaternion, data.xquat[body], rtol=0, atol=1e-12)
+
+
+def test_scene_is_built_from_the_compiled_model(odd_arms, tmp_path):
+    """Another arm geometry needs no code change: every geom is drawn, capsules at the model's lengths."""
+    scenario = dataclasses.replace(odd_arms, simulation=dataclasses.replace(odd_arms.simulation,
+                                                                            duration=0.02))
+    simulate(scenario, tmp_path, progress=False)
+    with open(tmp_path / "run.mcap", "rb") as f:
+        reader = make_reader(f, decoder_factories=[ProtobufDecoderFactory()])
+        update = next(d for _, _, _, d in reader.iter_decoded_messages(topics=[MODEL_TOPIC]))
+    entities = {e.id: e for e in update.entities}
+    model = build_plant(scenario).model
+    assert {"master/label", "slave/label", "master/tip_marker", "slave/tip_marker"} <= set(entities)
+    capsule, cylinder, box, plane, sphere, ellipsoid = (
+        int(getattr(mujoco.mjtGeom, f"mjGEOM_{name}"))
+        for name in ("CAPSULE", "CYLINDER", "BOX", "PLANE", "SPHERE", "ELLIPSOID"))
+    for body in set(model.geom_bodyid.tolist()):
+        entity = entities["model/" + model.body(body).name]
+        assert entity.frame_id == model.body(body).name and entity.frame_locked
+        geoms = [int(model.geom_type[g]) for g in range(model.ngeom) if model.geom_bodyid[g] == body]
+        assert len(entity.cylinders) == sum(g in (capsule, cylinder) for g in geoms)
+        assert len(entity.cubes) == sum(g in (box, plane) for g in geoms)
+        assert len(entity.spheres) == sum({sphere: 1, ellipsoid: 1, capsule: 2}.get(g, 0) for g in geoms)
+    link_lengths = {round(c.size.z, 6) for e in entities.values() for c in e.cylinders if c.size.x < 0.05}
+    assert {0.45, 0.6, 0.55, 0.35} <= link_lengths  # the odd arms' l1, l2, not the paper's 0.5
+
+
+def _read_line(proc, prefix, timeout):
+    """The first stdout line of proc starting with prefix, within timeout seconds."""
+    import selectors
+
+    deadline = time.monotonic() + timeout
+    selector = selectors.DefaultSelector()
+    selector.register(proc.stdout, selectors.EVENT_READ)
+    while (left := deadline - time.monotonic()) > 0:
+        if selector.select(left):
+            line = proc.stdout.readline()
+            if not line:
+                break
+            if line.startswith(prefix):
+                return line.strip(), time.monotonic()
+    proc.kill()
+    raise AssertionError(f"no line starting with {prefix!r} within {timeout} s: {proc.stderr.read()}")
+
+
+def test_live_view_streams_the_run_over_websocket_on_loopback(tmp_path):
+    from websockets.sync.client import connect
+
+    out = tmp_path / "live"
+    proc = subprocess.Popen([sys.executable, "-m", "telesurg", "run", "--live", "--port", "0",
+                             "--realtime", "2", "--set", "simulation.duration=60", "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        line, _ = _read_line(proc, "live view: ", timeout=30)
+        url = line.split()[2]
+        assert url.startswith("ws://127.0.0.1:")
+        with connect(url, subprotocols=["foxglove.sdk.v1"], open_timeout=10, close_timeout=2) as ws:
+            assert ws.subprotocol == "foxglove.sdk.v1"
+            channels = {}
+            deadline = time.monotonic() + 10
+            while (set(FOXGLOVE_SCHEMAS) | {STATE_TOPIC}) - set(channels) and time.monotonic() < deadline:
+                frame = ws.recv(timeout=5)
+                if isinstance(frame, str):
+                    op = json.loads(frame)
+                    if op["op"] == "advertise":
+                        channels.update({c["topic"]: c for c in op["channels"]})
+            assert channels[SCENE_TOPIC]["schemaName"] == "foxglove.SceneUpdate"
+            assert channels[TRANSFORMS_TOPIC]["schemaName"] == "foxglove.FrameTransforms"
+            ws.send(json.dumps({"op": "subscribe", "subscriptions": [
+                {"id": 7, "channelId": channels[STATE_TOPIC]["id"]}]}))
+            while True:
+                frame = ws.recv(timeout=5)
+                if isinstance(frame, bytes) and frame[0] == 0x01:  # message data
+                    subscription, _ = struct.unpack_from("<IQ", frame, 1)
+                    state = json.loads(frame[13:])
+                    break
+            assert subscription == 7 and state["t"] >= 0 and len(state["slave"]["q"]) == 2
+        proc.terminate()  # stopping the run stops the server
+        _, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(timeout=10)
+    assert proc.returncode == 143, err
+    assert "run interrupted by SIGTERM" in err and str(out / "run.mcap") in err
+    with pytest.raises(OSError):
+        with connect(url, subprotocols=["foxglove.sdk.v1"], open_timeout=2):
+            pass
+
+
+def test_shipped_layout_plots_fields_the_state_log_has(beating_run):
+    """docs/foxglove_layout.json: every plotted path resolves to a number; the 3D panel shows our topics."""
+    from pathlib import Path
+
+    docs = Path(__file__).resolve().parent.parent / "docs"
+    layout = json.loads((docs / "foxglove_layout.json").read_text())
+    panels = layout["configById"]
+
+    def leaves(node):
+        return [node] if isinstance(node, str) else leaves(node["first"]) + leaves(node["second"])
+
+    assert sorted(leaves(layout["layout"])) == sorted(panels)
+    _, _, messages = beating_run
+    state = next(d for _, c, _, d in messages if c.topic == STATE_TOPIC)
+    plotted = [p["value"] for key, cfg in panels.items() if key.startswith("Plot!") for p in cfg["paths"]]
+    assert len(plotted) == 2 + 2 + 2 + 4 + 6  # Figs. 4 (two joints), 5, 8, 9
+    for path in plotted:
+        topic, _, fields = path.partition(".")
+        assert "/" + topic.strip("/") == STATE_TOPIC
+        value = state
+        for part in re.findall(r"\w+|\[\d+\]", fields):
+            value = value[int(part[1:-1])] if part.startswith("[") else value[part]
+        assert isinstance(value, float), path
+    assert set(panels["3D!scene"]["topics"]) == {MODEL_TOPIC, SCENE_TOPIC}
+    assert panels["Log!events"]["topicToRender"] == EVENTS_TOPIC
