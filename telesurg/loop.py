@@ -110,9 +110,12 @@ class ClosedLoop:
         self._armed = False
         self._tissue_rest = 0.0  # drawn surface height at t = 0
         self._bound_to: mujoco.MjData | None = None
+        # Flat memoryviews of the bound MjData's arrays (see _bind).
         self._qpos: memoryview | None = None
         self._qvel: memoryview | None = None
-        self._ctrl: memoryview | None = None  # flat views of data.ctrl, data.xfrc_applied
+        self._ctrl: memoryview | None = None
+        self._xpos: memoryview | None = None
+        self._xquat: memoryview | None = None
         self._xfrc: memoryview | None = None
         self._addresses: tuple = ()
         self._methods: tuple = ()
@@ -174,6 +177,8 @@ class ClosedLoop:
         self._qpos = memoryview(data.qpos)
         self._qvel = memoryview(data.qvel)
         self._ctrl = memoryview(data.ctrl)
+        self._xpos = memoryview(data.xpos.reshape(-1))
+        self._xquat = memoryview(data.xquat.reshape(-1))
         self._xfrc = memoryview(data.xfrc_applied.reshape(-1))
         self._addresses = (
             *am.qpos, *am.qvel, *as_.qpos, *as_.qvel, *am.ctrl, *as_.ctrl, p.tissue_ctrl,
@@ -235,9 +240,9 @@ class ClosedLoop:
         xfrc[ft + 2] = f_e[1]
 
         if logged:
+            tb = self.plant.tissue_body
             self.sample = Sample(
                 k, t, qm, dqm, tau_m, theta_m, (xm, ym), qs, dqs, tau_s, theta_s, (xs, ys),
                 f_h, f_e, (q_delayed[0] - qs[0], q_delayed[1] - qs[1]), height, tip_delayed,
-                tuple(qpos), tuple(data.xpos[self.plant.tissue_body].tolist()),
-                tuple(data.xquat[self.plant.tissue_body].tolist()))
+                tuple(qpos), tuple(self._xpos[3 * tb:3 * tb + 3]), tuple(self._xquat[4 * tb:4 * tb + 4]))
         self.step_index = k + 1

@@ -145,6 +145,9 @@ class StateLogWriter:
             schema=foxglove.Schema(name=POSE_SCHEMA_NAME, encoding="jsonschema",
                                    data=json.dumps(POSE_SCHEMA).encode()))
         self._log_every, self._pose_every = scenario.log_every, scenario.pose_every
+        # The SDK's Rust log calls: its Python wrapper only dispatches on the
+        # message's type (always bytes here) and costs as much again.
+        self._log_state, self._log_pose = self._state.base.log, self._pose.base.log
         self._writer.write_metadata("scenario", {"toml": scenario.to_toml(), "json": scenario.to_json(),
                                                  "sha256": scenario_hash(scenario)})
         self._writer.write_metadata("versions", versions())
@@ -160,10 +163,10 @@ class StateLogWriter:
             self.flush()
         stamp = round(sample.t * 1e9)
         if sample.step % self._log_every == 0:
-            self._state.log(encode_sample(sample), log_time=stamp)
+            self._log_state(encode_sample(sample), stamp, None)
             self.messages += 1
         if sample.step % self._pose_every == 0:
-            self._pose.log(orjson.dumps(pose_message(sample)), log_time=stamp)
+            self._log_pose(orjson.dumps(pose_message(sample)), stamp, None)
 
     def flush(self) -> None:
         """End the current chunk and write it out: what a crash can no longer lose."""
