@@ -64,7 +64,7 @@
          normal). The runner places it under the slave tip and drives it with
          the heart motion; the tissue force's reaction acts on it. -->
     <body name="tissue" pos="1.17 0 0.05">
-      <joint name="tissue/heave" type="slide" axis="0 0 1" damping="0" limited="false"/>
+      <joint name="tissue/heave" type="slide" axis="0 0 1" damping="40" limited="false"/>
       <inertial pos="0 0 0" mass="0.2" diaginertia="1e-4 1e-4 1e-4"/>
       <geom name="tissue" class="tissue" type="ellipsoid" pos="0 0 -0.06" size="0.16 0.12 0.06"/>
       <!-- Hidden group 3: viewers show the ellipsoid, the video this surface. -->
@@ -75,7 +75,8 @@
   </worldbody>
 
   <actuator>
-    <position name="tissue/drive" joint="tissue/heave" kp="2000" kv="40" ctrllimited="false"/>
+    <!-- Gains for dt = 1 ms; telesurg.model.tissue_servo_gains rescales them per timestep. -->
+    <position name="tissue/drive" joint="tissue/heave" kp="2000" kv="0" ctrllimited="false"/>
   </actuator>
 
   <keyframe>

@@ -8,6 +8,7 @@ with that one method and pass it to :class:`telesurg.loop.ClosedLoop`.
 
 from __future__ import annotations
 
+from collections import deque
 from typing import Generic, Protocol, TypeVar
 
 T = TypeVar("T")
@@ -46,29 +47,30 @@ class DelayLine(Generic[T]):
 
     At step k the receiver gets the sample sent at step k - steps. Before the
     first sample arrives (k < steps) it holds the sample sent at k = 0.
-    ``steps == 0`` passes each sample through unchanged.
+    ``steps == 0`` passes each sample through unchanged. Memory grows with the
+    samples sent, up to ``steps`` of them, so a delay longer than the run costs
+    no more than the run.
     """
 
-    __slots__ = ("steps", "_buffer", "_index")
+    __slots__ = ("steps", "_buffer", "_first")
 
     def __init__(self, steps: int) -> None:
         if steps < 0:
             raise ValueError(f"steps must be >= 0, got {steps}")
         self.steps = steps
-        self._buffer: list[T] | None = None
-        self._index = 0
+        self._buffer: deque[T] = deque(maxlen=steps or None)
+        self._first: T | None = None
 
     def transmit(self, sample: T) -> T:
         n = self.steps
         if n == 0:
             return sample
         buffer = self._buffer
-        if buffer is None:
-            # The slot read at step k was written at step k - n; pre-filling
-            # with the t = 0 sample gives the hold rule for k < n.
-            buffer = self._buffer = [sample] * n
-        i = self._index
-        out = buffer[i]
-        buffer[i] = sample
-        self._index = i + 1 if i + 1 < n else 0
+        if len(buffer) == n:
+            out = buffer[0]  # sent at k - n; append() below drops it
+        else:
+            if not buffer:
+                self._first = sample
+            out = self._first
+        buffer.append(sample)
         return out

@@ -159,6 +159,27 @@ class ClosedLoop:
         if self.error is not None:
             raise self.error
 
+    def sample_final(self, model: mujoco.MjModel, data: mujoco.MjData) -> Sample:
+        """Sample the current state without stepping: the state at t = duration.
+
+        Runs mj_forward with the loop armed, so the callback samples step N
+        like any other (its outputs are computed but never integrated).
+        """
+        every, self.sample_every = self.sample_every, 1
+        try:
+            self._armed = True
+            mujoco.mj_forward(model, data)
+        finally:
+            self.sample_every = every
+        if self._armed:
+            self._armed = False
+            raise RuntimeError("mj_forward ran without calling mjcb_control: is the loop installed?")
+        if self.error is not None:
+            raise self.error
+        sample, self.sample = self.sample, None
+        assert sample is not None
+        return sample
+
     def __call__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         self.calls += 1
         if self._armed:  # else: a later RK4 stage of the same step, outputs held

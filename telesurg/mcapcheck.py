@@ -14,12 +14,11 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from mcap.exceptions import McapError
 from mcap.records import Attachment, Channel, Chunk, DataEnd, Footer, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader, breakup_chunk
 from mcap.writer import CompressionType, Writer
 
-from telesurg.mcaplog import LogError, resolve_log_path
+from telesurg.mcaplog import READ_ERRORS, LogError, resolve_log_path
 from telesurg.scenario import Scenario, ScenarioError, parse_override, scenario_from_dict
 
 
@@ -68,7 +67,7 @@ def _records(path: Path, report: LogReport) -> Iterator[object]:
                 else:
                     yield record
             report.readable_bytes = f.tell()
-        except (McapError, ValueError, EOFError, OSError) as exc:
+        except READ_ERRORS as exc:
             report.stopped_by = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
 
 

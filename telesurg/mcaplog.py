@@ -9,6 +9,7 @@ one line saying why.
 from __future__ import annotations
 
 import json
+import struct
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -18,6 +19,7 @@ from typing import Any
 import foxglove
 import numpy as np
 import orjson
+import zstandard
 from foxglove.mcap import MCAPWriteOptions
 from mcap.exceptions import McapError
 from mcap.records import Attachment, Channel, Message, Metadata, Schema
@@ -84,6 +86,13 @@ POSE_SCHEMA = {
 }
 
 
+#: What a torn, truncated or corrupted MCAP file raises while it is streamed:
+#: the mcap reader's own errors, short reads inside a record (struct.error),
+#: and the decompressors' (zstandard's ZstdError, lz4's RuntimeError).
+READ_ERRORS = (McapError, ValueError, KeyError, TypeError, EOFError, OSError, struct.error,
+               zstandard.ZstdError, RuntimeError)
+
+
 class LogError(RuntimeError):
     """A log file that cannot be read as a telesurg run."""
 
@@ -129,9 +138,10 @@ class StateLogWriter:
     sweeps) never see each other's channels.
     """
 
-    def __init__(self, path: str | Path, scenario: Scenario, mjcf: str) -> None:
+    def __init__(self, path: str | Path, scenario: Scenario, mjcf: str,
+                 context: foxglove.Context | None = None) -> None:
         self.path = Path(path)
-        self.context = foxglove.Context()
+        self.context = context or foxglove.Context()
         # Single-threaded compression keeps the second core free for the next run.
         options = MCAPWriteOptions(compression_threads=0)
         self._writer = foxglove.open_mcap(self.path, allow_overwrite=True, context=self.context,
@@ -157,15 +167,15 @@ class StateLogWriter:
         self._closed = False
         self.flush()  # header, metadata and model on disk before the first step: a killed run keeps them
 
-    def write(self, sample: Sample) -> None:
+    def write(self, sample: Sample, final: bool = False) -> None:
         """Log what this step owes: /telesurg/state and/or /telesurg/pose; flush if FLUSH_INTERVAL passed."""
         if time.perf_counter() - self._flushed_at >= FLUSH_INTERVAL:
             self.flush()
         stamp = round(sample.t * 1e9)
-        if sample.step % self._log_every == 0:
+        if final or sample.step % self._log_every == 0:
             self._log_state(encode_sample(sample), stamp, None)
             self.messages += 1
-        if sample.step % self._pose_every == 0:
+        if final or sample.step % self._pose_every == 0:
             self._log_pose(orjson.dumps(pose_message(sample)), stamp, None)
 
     def flush(self) -> None:
@@ -270,7 +280,7 @@ def _read_topic(
                     count += 1
     except LogError:
         raise
-    except (McapError, ValueError, KeyError, TypeError, EOFError, OSError) as exc:
+    except READ_ERRORS as exc:
         if not count:
             raise LogError(f"{path}: not a readable telesurg MCAP log "
                            f"({type(exc).__name__}: {exc})") from None

@@ -70,6 +70,22 @@ class Plant:
         return self.spec.to_xml()
 
 
+#: Bandwidth of the drawn tissue's servo at small timesteps (rad/s).
+TISSUE_SERVO_BANDWIDTH = 100.0
+
+
+def tissue_servo_gains(mass: float, timestep: float) -> tuple[float, float]:
+    """(kp N/m, joint damping N s/m) of the tissue body's servo, critically damped.
+
+    The bandwidth drops to 0.5 / timestep at large timesteps: the damping sits
+    on the joint, which every integrator (Euler included) treats implicitly,
+    and with omega dt <= 0.5 the explicit spring stays stable, so the
+    decorative tissue never diverges before the arms would.
+    """
+    omega = min(TISSUE_SERVO_BANDWIDTH, 0.5 / timestep)
+    return mass * omega * omega, 2.0 * mass * omega
+
+
 def _apply_arm(spec: mujoco.MjSpec, prefix: str, arm: ArmConfig) -> None:
     link1, link2 = spec.body(f"{prefix}link1"), spec.body(f"{prefix}link2")
     link1.mass, link1.ipos = arm.m1, [arm.l1, 0.0, 0.0]
@@ -98,6 +114,9 @@ def build_plant(scenario: Scenario, scene: Path | None = None) -> Plant:
     tip0 = tip_position(slave.q0, slave.l1, slave.l2)
     offset = scenario.tissue.surface_offset if scenario.tissue.contact == "unilateral" else 0.0
     spec.body("tissue").pos = [mount[0] + tip0[0], 0.0, mount[2] + tip0[1] + offset]
+    kp, damping = tissue_servo_gains(spec.body("tissue").mass, sim.timestep)
+    spec.actuator("tissue/drive").set_to_position(kp=kp, kv=0.0)
+    spec.joint("tissue/heave").damping = [damping, 0.0, 0.0]  # MuJoCo 4: linear, then nonlinear terms
 
     home = spec.key("home")
     home.qpos = [*scenario.master.q0, *scenario.slave.q0, 0.0]

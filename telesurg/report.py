@@ -126,20 +126,22 @@ def run_claims(log: StateLog) -> list[Claim]:
     gap = float(np.mean(np.abs(fh[final] - fc[final])))
     scale = float(np.mean((np.abs(fh[final]) + np.abs(fc[final])) / 2.0))
     relative = gap / scale if scale > 0 else math.inf
-    magnitude_gap = float(np.mean(np.abs(np.abs(fh[final]) - np.abs(fc[final])))) / scale
+    # The same measure against -F_e, the tissue's force on the slave (each robot's external force).
+    reaction_gap = float(np.mean(np.abs(fh[final] + fc[final]))) / scale if scale > 0 else math.inf
     agrees = relative < TRANSPARENCY_FRACTION
     claims.append(Claim(
         "Operator and environment forces f_h1 and f_c1 converge to each other (Fig. 8)",
         f"f_h1 -> {fh[-1]:.3g} N, f_c1 -> {fc[-1]:.3g} N; relative gap {relative:.2f} "
-        f"(of magnitudes {magnitude_gap:.2f})",
+        f"({reaction_gap:.2f} against -f_c1)",
         f"mean abs(f_h1 - f_c1) over the final {ULTIMATE_WINDOW:g} s over the mean of "
         f"(abs(f_h1) + abs(f_c1))/2; converged when < {TRANSPARENCY_FRACTION:.0%}",
         agrees,
         "" if agrees else
         "f_h is the operator's force on the master, f_c = F_e the slave tip's force on the tissue "
-        "(NOTES.md's signs). Both arms settle where the operator's and the tissue's springs "
-        "balance the coupling; their horizontal components end up with opposite signs"
-        + (", though of similar size" if magnitude_gap < TRANSPARENCY_FRACTION else "")
+        "(NOTES.md's signs, the plant's eq. 3). Both arms settle where the operator's and the "
+        "tissue's springs balance the coupling, and the horizontal components end with opposite "
+        f"signs. Against -F_e, the tissue's force on the slave, the same gap is {reaction_gap:.2f}"
+        + (", which would count as converged" if reaction_gap < TRANSPARENCY_FRACTION else "")
         + ". The paper states no sign convention for Fig. 8 and calls this convergence unproven."))
 
     times = [parameter_settling_time(t, log[f"{side}.theta_hat"], PARAMETER_RATE)
@@ -176,14 +178,15 @@ class SweepPoint:
 
 
 def theorem1_claim(points: list[SweepPoint]) -> Claim:
-    ok = all(p.status == "ok" and math.isfinite(p.ultimate) for p in points)
+    ok = all(p.status == "ok" and math.isfinite(p.ultimate) and p.ultimate < p.peak for p in points)
     measured = "; ".join(f"T = {p.delay:g} s: {p.ultimate:.3g}" for p in points)
     return Claim(
         "Theorem 1: trajectories are ultimately bounded for any constant delay",
         f"ultimate sup of the state norm: {measured}",
         f"sup of the state norm over the final {ULTIMATE_WINDOW:g} s, for the paper scenario at "
-        "each delay (both ways); bounded when every run finishes without divergence",
-        ok, "" if ok else "at least one delay diverged")
+        "each delay (both ways); ultimately bounded when no run diverges and each ends below its "
+        "peak",
+        ok, "" if ok else "at least one delay diverged or ended at its peak state norm")
 
 
 def theorem2_claim(bound: UltimateBound, measured_ultimate: float, measured_peak: float) -> Claim:
@@ -195,7 +198,12 @@ def theorem2_claim(bound: UltimateBound, measured_ultimate: float, measured_peak
         f"telesurg.theory with omega = {bound.omega:g}, beta_m = {bound.beta_m:g}, beta_s = "
         f"{bound.beta_s:g}, K_min = {bound.k_min:g}, alpha_1 = {bound.alpha_1:.4g}, "
         f"sqrt(p_max/p_min) = {math.sqrt(bound.p_max / bound.p_min):.4g}",
-        ok, "" if ok else "the measured state leaves the computed bound: check the choices")
+        ok,
+        "The measured state stays under the bound, which is consistent with Theorem 2 but does "
+        "not prove the number a valid bound: eq. 15 (kept as printed) drops the operator's "
+        "K_h x and M_h x'' and the tissue's beta x terms, and beta_m = B_h ignores that Cartesian "
+        "damping gives no joint damping at q2 = 0, where the arms end up." if ok else
+        "the measured state leaves the computed bound: check the choices")
 
 
 def markdown(claims: list[Claim], title: str, extra: str = "") -> str:

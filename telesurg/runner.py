@@ -22,7 +22,7 @@ import numpy as np
 from telesurg.loop import MAX_TORQUE, ClosedLoop, Diverged, Sample
 from telesurg.mcaplog import FLUSH_INTERVAL, StateLogWriter
 from telesurg.metrics import SETTLING_FRACTION, rms, settling_time
-from telesurg.model import Plant, build_plant, initial_data, warning_count, warning_names
+from telesurg.model import Plant, build_plant, initial_data, warning_names
 from telesurg.scenario import Scenario
 
 #: Divergence bounds on the logged state (documented in the README).
@@ -34,6 +34,10 @@ __doc__ += f"""
     |q| <= {MAX_JOINT_ANGLE:g} rad, |q'| <= {MAX_JOINT_SPEED:g} rad/s, |theta_hat| <= {MAX_THETA_HAT:g},
     and |tau| <= {MAX_TORQUE:g} N m at every step.
 """
+
+
+class LiveViewError(RuntimeError):
+    """The live view's server could not start; the run did not begin."""
 
 
 class Interrupted(KeyboardInterrupt):
@@ -189,9 +193,29 @@ def simulate(
     if live_port is not None and out_dir is None:
         raise ValueError("a live view needs a log: pass out_dir")
     if out_dir is not None:
+        import foxglove
+
+        context = foxglove.Context()
+        if live_port is not None:
+            # Bind the port before touching the output: a busy port must not
+            # truncate the run.mcap of an earlier run in the same directory.
+            try:
+                server = foxglove.start_server(name="telesurg", host="127.0.0.1", port=live_port,
+                                               context=context)
+            except RuntimeError as exc:
+                raise LiveViewError(f"--live: cannot serve on 127.0.0.1:{live_port} ({exc}); "
+                                    "nothing was run") from None
+            if notify is not None:
+                notify(f"live view: ws://127.0.0.1:{server.port} (Foxglove: Open connection, "
+                       "Foxglove WebSocket)")
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
-        writer = StateLogWriter(out / "run.mcap", scenario, plant.mjcf())
+        try:
+            writer = StateLogWriter(out / "run.mcap", scenario, plant.mjcf(), context)
+        except BaseException:
+            if server is not None:
+                server.stop()
+            raise
         files = {"log": str(out / "run.mcap"), "summary": str(out / "summary.json")}
         if scene:
             from telesurg.foxglove_scene import FoxgloveScene
@@ -201,14 +225,6 @@ def simulate(
                                       getattr(loop.tissue, "contact_changes", None))
             scene_log.announce(f"run started: {scenario.steps} steps of {dt:g} s, "
                                f"scenario sha256 {scenario_hash(scenario)[:12]}")
-        if live_port is not None:
-            import foxglove
-
-            server = foxglove.start_server(name="telesurg", host="127.0.0.1", port=live_port,
-                                           context=writer.context)
-            if notify is not None:
-                notify(f"live view: ws://127.0.0.1:{server.port} (Foxglove: Open connection, "
-                       "Foxglove WebSocket)")
     n = scenario.steps
     log_every = scenario.log_every
     times: list[float] = []
@@ -222,6 +238,32 @@ def simulate(
     if realtime is not None and notify is not None:
         notify(f"pacing at {realtime:g} sim s per wall s; Ctrl-C stops the run and finishes its log")
     pacer = _Pacer(realtime, writer) if realtime is not None else None
+    end_t: float | None = None
+
+    def stepped() -> int:
+        """Physics steps integrated (the final sample at t = duration is not a step)."""
+        return min(loop.step_index, n)
+
+    def handle(s: Sample, final: bool = False) -> None:
+        """Check, log and collect one sample; raise Diverged when it is out of bounds."""
+        reason = check_sample(s)
+        if reason is None or reason != "non-finite state":
+            if writer is not None:
+                writer.write(s, final=final)
+            if scene_log is not None and not final:
+                scene_log.write(s)
+            if pacer is not None:
+                pacer.wait(s.t)
+            if final or s.step % log_every == 0:
+                times.append(s.t)
+                errors.append(s.sync_error)
+                nonlocal last
+                last = s
+        if reason is None and any(warnings):
+            reason = "MuJoCo warning " + ", ".join(warning_names(data))
+        if reason is not None:
+            raise Diverged(s.t, reason)
+
     try:
         with installed(loop):
             step = loop.step
@@ -231,48 +273,34 @@ def simulate(
                 if s is None:
                     continue
                 loop.sample = None
-                reason = check_sample(s)
-                if reason is None or reason != "non-finite state":
-                    if writer is not None:
-                        writer.write(s)
-                    if scene_log is not None:
-                        scene_log.write(s)
-                    if pacer is not None:
-                        pacer.wait(s.t)
-                    if s.step % log_every == 0:
-                        times.append(s.t)
-                        errors.append(s.sync_error)
-                        last = s
-                if reason is None and any(warnings):
-                    reason = "MuJoCo warning " + ", ".join(warning_names(data))
-                if reason is not None:
-                    raise Diverged(s.t, reason)
+                handle(s)
                 if bar is not None:
                     bar.update(loop.sample_every)
-            if warning_count(data):
-                raise Diverged(data.time, "MuJoCo warning " + ", ".join(warning_names(data)))
+            # The state at t = duration, after the last step: logged whatever the rates.
+            handle(loop.sample_final(model, data), final=True)
+            end_t = n * dt
     except Diverged as exc:
-        status, message = "diverged", str(exc)
+        status, message, end_t = "diverged", str(exc), exc.t
     except KeyboardInterrupt as exc:
         name = exc.signal_name if isinstance(exc, Interrupted) else "SIGINT"
-        status, message = "interrupted", f"run interrupted by {name} at t = {loop.step_index * dt:.3f} s"
+        status, message = "interrupted", f"run interrupted by {name} at t = {stepped() * dt:.3f} s"
         interrupted = Interrupted(name)
     except Exception as exc:
-        status, message = "failed", f"run failed at t = {loop.step_index * dt:.3f} s: {exc}"
+        status, message = "failed", f"run failed at t = {stepped() * dt:.3f} s: {exc}"
         raise
     finally:
         wall = time.perf_counter() - start
         if bar is not None:
             bar.close()
         if scene_log is not None:
-            _end_event(scene_log, status, message, loop.step_index * dt)
+            _end_event(scene_log, status, message, stepped() * dt if end_t is None else end_t)
             scene_log.close()
         if server is not None:
             server.stop()
         if writer is not None:
             writer.close()
         result = RunResult(
-            scenario, loop.step_index, wall, np.asarray(times),
+            scenario, stepped(), wall, np.asarray(times),
             np.asarray(errors, dtype=float).reshape(-1, 2),
             np.asarray(last.theta_hat_master if last else scenario.controller.theta_hat0),
             np.asarray(last.theta_hat_slave if last else scenario.controller.theta_hat0),

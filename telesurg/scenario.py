@@ -19,6 +19,9 @@ from typing import Any, Literal, get_args, get_origin, get_type_hints
 
 from telesurg.channel import DELAY_TOLERANCE
 
+#: The derived 3D scene rate stays at or below 50 Hz: smooth, and cheap to log.
+DEFAULT_SCENE_PERIOD = 1.0 / 50.0
+
 Integrator = Literal["euler", "rk4", "implicitfast", "implicit"]
 Contact = Literal["attached", "unilateral"]
 
@@ -36,19 +39,20 @@ def _spec(default: Any, unit: str, *, gt: float | None = None, ge: float | None 
 
 @dataclass(frozen=True)
 class SimulationConfig:
-    duration: float = _spec(20.0, "s", gt=0.0, doc="simulated time")
-    timestep: float = _spec(0.001, "s", gt=0.0, le=0.1, doc="physics step")
+    duration: float = _spec(20.0, "s", gt=0.0, le=1e6, doc="simulated time")
+    timestep: float = _spec(0.001, "s", ge=1e-6, le=0.1, doc="physics step")
     integrator: Integrator = _spec("euler", "", doc="MuJoCo integrator")
     log_rate: float = _spec(100.0, "Hz", gt=0.0, doc="rate of /telesurg/state")
-    pose_rate: float = _spec(100.0, "Hz", gt=0.0, doc="rate of /telesurg/pose (replay and video)")
-    scene_rate: float = _spec(50.0, "Hz", gt=0.0, doc="rate of the Foxglove 3D scene (transforms, arrows)")
+    pose_rate: float = _spec(0.0, "Hz", ge=0.0, doc="rate of /telesurg/pose (replay and video); 0: log_rate")
+    scene_rate: float = _spec(
+        0.0, "Hz", ge=0.0, doc="rate of the Foxglove 3D scene; 0: the fastest <= 50 Hz that divides log_rate")
     gravity: float = _spec(9.81, "m/s^2", ge=0.0, doc="gravity, pointing down")
 
 
 @dataclass(frozen=True)
 class ChannelConfig:
-    forward_delay: float = _spec(0.1, "s", ge=0.0, doc="master to slave, T_f")
-    backward_delay: float = _spec(0.1, "s", ge=0.0, doc="slave to master, T_b")
+    forward_delay: float = _spec(0.1, "s", ge=0.0, le=1e4, doc="master to slave, T_f")
+    backward_delay: float = _spec(0.1, "s", ge=0.0, le=1e4, doc="slave to master, T_b")
 
 
 @dataclass(frozen=True)
@@ -117,13 +121,21 @@ class Scenario:
 
     @property
     def pose_every(self) -> int:
-        """Physics steps between two /telesurg/pose messages."""
-        return round(1.0 / (self.simulation.pose_rate * self.simulation.timestep))
+        """Physics steps between two /telesurg/pose messages (pose_rate 0: as /telesurg/state)."""
+        rate = self.simulation.pose_rate
+        return round(1.0 / (rate * self.simulation.timestep)) if rate else self.log_every
 
     @property
     def scene_every(self) -> int:
-        """Physics steps between two 3D scene updates (telesurg.foxglove_scene)."""
-        return round(1.0 / (self.simulation.scene_rate * self.simulation.timestep))
+        """Physics steps between two 3D scene updates (telesurg.foxglove_scene).
+
+        scene_rate 0: every n-th log step, n the smallest with a period >= 1/50 s.
+        """
+        rate = self.simulation.scene_rate
+        if rate:
+            return round(1.0 / (rate * self.simulation.timestep))
+        log_period = self.log_every * self.simulation.timestep
+        return self.log_every * max(1, math.ceil(DEFAULT_SCENE_PERIOD / log_period - 1e-9))
 
     def delay_steps(self, which: Literal["forward", "backward"]) -> int:
         return round(getattr(self.channel, f"{which}_delay") / self.simulation.timestep)
@@ -229,8 +241,13 @@ def _check_consistency(s: Scenario) -> None:
     _check_whole_steps("simulation.duration", s.simulation.duration, dt)
     _check_whole_steps("channel.forward_delay", s.channel.forward_delay, dt)
     _check_whole_steps("channel.backward_delay", s.channel.backward_delay, dt)
+    if s.steps < 1:
+        raise ScenarioError(f"simulation.duration = {s.simulation.duration!r}: must be at least one "
+                            f"timestep ({dt!r} s)")
     for key in ("log_rate", "pose_rate", "scene_rate"):
         rate = getattr(s.simulation, key)
+        if key != "log_rate" and rate == 0.0:
+            continue  # derived from log_rate
         if rate * dt > 1.0 + 1e-12:
             raise ScenarioError(f"simulation.{key} = {rate!r}: must be <= 1/timestep = {1 / dt:g} Hz")
         _check_whole_steps(f"simulation.{key} (as its period 1/{key})", 1.0 / rate, dt)

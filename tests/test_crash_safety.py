@@ -128,7 +128,7 @@ def test_from_reruns_the_logged_scenario_bit_for_bit(tmp_path):
             return meta, [(m.log_time, m.data) for _, _, m in reader.iter_messages(topics=[STATE_TOPIC])]
 
     (meta_a, a), (meta_b, b) = state(tmp_path / "a"), state(tmp_path / "b")
-    assert len(a) == 200 and a == b  # every /telesurg/state message, byte for byte
+    assert len(a) == 201 and a == b  # every /telesurg/state message (2 s at 100 Hz, and t = 2 s)
     assert meta_a["scenario"] == meta_b["scenario"]
     assert meta_a["scenario"]["sha256"] == scenario_hash(scenario)
     assert hashlib.sha256(meta_a["scenario"]["json"].encode()).hexdigest() == scenario_hash(scenario)
@@ -173,3 +173,26 @@ def test_check_refuses_missing_and_unreadable_files_in_one_line(tmp_path, conten
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == status
     assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr
+
+
+def test_recover_refuses_what_it_cannot_do(tmp_path):
+    import subprocess
+    import sys
+
+    out = tmp_path / "run"
+    run = [sys.executable, "-m", "telesurg"]
+    subprocess.run([*run, "run", "--set", "simulation.duration=0.5", "--out", str(out)], check=True,
+                   capture_output=True, timeout=120)
+    log = out / "run.mcap"
+    empty = tmp_path / "empty.mcap"
+    empty.write_bytes(log.read_bytes()[:3000])  # header and metadata, no whole message
+    for args, status, message in (
+        ([str(empty), "--recover", str(tmp_path / "r.mcap")], 1, "nothing to recover"),
+        ([str(log), "--recover", str(tmp_path)], 2, "--recover"),
+        ([str(log), "--recover", str(log)], 2, "would overwrite"),
+        ([str(log), "--recover", str(tmp_path / "no" / "such.mcap")], 2, "existing directory"),
+    ):
+        proc = subprocess.run([*run, "check", *args], capture_output=True, text=True, timeout=60)
+        assert proc.returncode == status, proc.stderr
+        assert message in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "r.mcap").exists()

@@ -64,7 +64,7 @@ def test_every_message_decodes_with_the_schemas_foxglove_expects(beating_run):
                 FOXGLOVE_SCHEMAS[channel.topic], "protobuf", "protobuf")
     # 3 s at 50 Hz (scene), 100 Hz (state, pose), the model once per second.
     assert counts[TRANSFORMS_TOPIC] == counts[SCENE_TOPIC] == 150
-    assert counts[STATE_TOPIC] == counts[POSE_TOPIC] == 300
+    assert counts[STATE_TOPIC] == counts[POSE_TOPIC] == 301  # 100 Hz over 3 s, and t = 3 s
     assert counts[MODEL_TOPIC] == 3
     with open(out / "run.mcap", "rb") as f:
         summary = make_reader(f).get_summary()
@@ -242,3 +242,95 @@ def test_shipped_layout_plots_fields_the_state_log_has(beating_run):
         assert isinstance(value, float), path
     assert set(panels["3D!scene"]["topics"]) == {MODEL_TOPIC, SCENE_TOPIC}
     assert panels["Log!events"]["topicToRender"] == EVENTS_TOPIC
+
+
+def test_a_busy_live_port_leaves_an_earlier_log_alone(tmp_path):
+    import socket
+    import subprocess
+    import sys
+
+    out = tmp_path / "run"
+    base = [sys.executable, "-m", "telesurg", "run", "--set", "simulation.duration=0.5", "--out", str(out)]
+    subprocess.run(base, check=True, capture_output=True, timeout=120)
+    before = (out / "run.mcap").read_bytes()
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        proc = subprocess.run([*base, "--live", "--port", str(port)], capture_output=True, text=True,
+                              timeout=120)
+    assert proc.returncode == 1
+    assert "cannot serve on 127.0.0.1" in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+    assert (out / "run.mcap").read_bytes() == before
+
+
+def test_quaternion_helpers_on_random_3d_rotations():
+    """Every body here turns about y, so a swapped x/z would pass the run tests; general rotations won't."""
+    import mujoco
+    import numpy as np
+
+    from telesurg.foxglove_scene import quaternion_multiply, relative_pose, rotate
+
+    rng = np.random.default_rng(5)
+    for _ in range(50):
+        a, b = (q / np.linalg.norm(q) for q in rng.normal(size=(2, 4)))
+        v = rng.normal(size=3)
+        m = np.zeros(9)
+        mujoco.mju_quat2Mat(m, a)
+        np.testing.assert_allclose(rotate(a, v), m.reshape(3, 3) @ v, atol=1e-12)
+        ab = np.zeros(4)
+        mujoco.mju_mulQuat(ab, a, b)
+        np.testing.assert_allclose(quaternion_multiply(a, b), ab, atol=1e-12)
+        pa, pb = rng.normal(size=(2, 3))
+        position, quaternion = relative_pose(pa, a, pb, ab)  # child = parent composed with b
+        np.testing.assert_allclose(np.abs(np.dot(quaternion, b)), 1.0, atol=1e-12)
+        np.testing.assert_allclose(np.asarray(pa) + m.reshape(3, 3) @ np.asarray(position), pb, atol=1e-12)
+
+
+def test_foxglove_quaternion_field_order_survives_a_real_file(tmp_path):
+    """MuJoCo w, x, y, z in; Foxglove's protobuf x, y, z, w out, read back from an MCAP file."""
+    import foxglove
+    from foxglove.channels import FrameTransformsChannel
+    from foxglove.messages import FrameTransform, FrameTransforms, Vector3
+
+    from telesurg.foxglove_scene import foxglove_quaternion
+
+    wxyz = (0.5, 0.1, -0.7, 0.5)
+    context = foxglove.Context()
+    writer = foxglove.open_mcap(tmp_path / "q.mcap", context=context)
+    channel = FrameTransformsChannel("/q", context=context)
+    channel.log(FrameTransforms(transforms=[FrameTransform(
+        parent_frame_id="a", child_frame_id="b", translation=Vector3(x=0, y=0, z=0),
+        rotation=foxglove_quaternion(wxyz))]), log_time=0)
+    channel.close()
+    writer.close()
+    with open(tmp_path / "q.mcap", "rb") as f:
+        reader = make_reader(f, decoder_factories=[ProtobufDecoderFactory()])
+        (_, _, _, decoded), = list(reader.iter_decoded_messages())
+    r = decoded.transforms[0].rotation
+    assert (r.x, r.y, r.z, r.w) == (0.1, -0.7, 0.5, 0.5)
+
+
+def test_force_arrows_point_along_the_logged_forces_at_scale(beating_run):
+    from telesurg.foxglove_scene import FORCE_SCALE
+
+    out, scenario, messages = beating_run
+    states = {m.log_time: d for _, c, m, d in messages if c.topic == STATE_TOPIC}
+    checked = 0
+    for _, channel, message, decoded in messages:
+        if channel.topic != SCENE_TOPIC:
+            continue
+        state = states[message.log_time]
+        for entity in decoded.entities:
+            key = entity.id.removeprefix("forces/")
+            if key not in ("operator_force", "tissue_force") or not entity.arrows:
+                continue
+            arrow = entity.arrows[0]
+            o = arrow.pose.orientation
+            axis = rotate((o.w, o.x, o.y, o.z), (1.0, 0.0, 0.0))  # a Foxglove arrow points along +x
+            length = arrow.shaft_length + arrow.head_length
+            fx, fz = state[key]
+            np.testing.assert_allclose(np.multiply(axis, length), [FORCE_SCALE * fx, 0.0, FORCE_SCALE * fz],
+                                       atol=1e-9)
+            checked += 1
+    assert checked > 100

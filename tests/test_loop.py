@@ -83,7 +83,7 @@ def test_logged_run_obeys_every_discrete_rule(tmp_path, integrator):
     result = simulate(scenario, tmp_path, progress=False)
     assert result.status == "ok"
     log = read_state_log(tmp_path)
-    n = scenario.steps
+    n = scenario.steps + 1  # every step, and the final state at t = duration
     assert log.t.shape == (n,)
     dt = scenario.simulation.timestep
     np.testing.assert_array_equal(log.t, np.arange(n) * dt)
@@ -166,3 +166,57 @@ def test_controller_believes_the_paper_theta_while_the_plant_differs(odd_arms):
                                [1.3 * 0.35**2, 1.3 * 0.55 * 0.35, (2.9 + 1.3) * 0.55**2])
     loop = ClosedLoop.from_scenario(plant, odd_arms)
     assert loop.slave.theta_hat == tuple(odd_arms.controller.theta_hat0)
+
+
+@pytest.mark.parametrize("contact", ["attached", "unilateral"])
+def test_the_plant_gets_the_logged_torques_and_tip_forces(tmp_path, contact):
+    """One semi-implicit Euler step of eq. 3 from each logged state, with the logged tau, +J^T F_h on
+    the master and -J^T F_e on the slave, lands on the next logged state.
+
+    The analytic M omits the 1e-10 kg m^2 point inertia MuJoCo needs (1e-10 relative), so q' agrees
+    to ~1e-12 rad/s per step; 1e-9 leaves room and still catches any sign or lever-arm error
+    (a 1 N force mistake moves q' by ~1e-3 rad/s in a step).
+    """
+    from telesurg.dynamics import coriolis_matrix, gravity_torque, mass_matrix
+
+    scenario = short(f'tissue.contact="{contact}"', "tissue.surface_offset=0.01")
+    simulate(scenario, tmp_path, progress=False)
+    log = read_state_log(tmp_path)
+    dt, g = scenario.simulation.timestep, scenario.simulation.gravity
+    for side, force_sign, force_key in (("master", 1.0, "operator_force"), ("slave", -1.0, "tissue_force")):
+        arm = getattr(scenario, side)
+        theta = theta_from_masses(arm.m1, arm.m2, arm.l1, arm.l2)
+        q, dq, tau, force = (log[f"{side}.q"], log[f"{side}.dq"], log[f"{side}.tau"], log[force_key])
+        for k in range(len(log.t) - 1):
+            external = force_sign * tip_jacobian(q[k], arm.l1, arm.l2).T @ force[k]
+            bias = coriolis_matrix(q[k], dq[k], theta) @ dq[k] + gravity_torque(q[k], theta, arm.l1, g)
+            acc = np.linalg.solve(mass_matrix(q[k], theta), tau[k] + external - bias)
+            np.testing.assert_allclose(dq[k + 1], dq[k] + dt * acc, rtol=0, atol=1e-9)
+            np.testing.assert_allclose(q[k + 1], q[k] + dt * dq[k + 1], rtol=0, atol=1e-12)
+
+
+def test_unilateral_run_obeys_its_contact_rule(tmp_path):
+    """F_e re-derived from the logged slave tip: eq. 2 on the penetration into the beating surface,
+    normal only, applied only in contact and never pulling, relaxing out of contact."""
+    scenario = short('tissue.contact="unilateral"', "tissue.surface_offset=-0.03",
+                     "tissue.surface_amplitude=0.04", "tissue.surface_omega=20", "simulation.duration=1")
+    simulate(scenario, tmp_path, progress=False)
+    log = read_state_log(tmp_path)
+    ts, dt = scenario.tissue, scenario.simulation.timestep
+    tip = log["slave.tip"]
+    vel = np.array([tip_jacobian(q, scenario.slave.l1, scenario.slave.l2) @ v
+                    for q, v in zip(log["slave.q"], log["slave.dq"])])
+    decay = math.exp(-dt / ts.relaxation_time)
+    state, contacts = 0.0, set()
+    for k, t in enumerate(log.t):
+        surface = tip[0, 1] + ts.surface_offset + ts.surface_amplitude * math.sin(ts.surface_omega * t)
+        speed = ts.surface_amplitude * ts.surface_omega * math.cos(ts.surface_omega * t)
+        depth = surface - tip[k, 1]
+        contact = depth > 0.0
+        contacts.add(contact)
+        applied = max(state, 0.0) if contact else 0.0
+        np.testing.assert_allclose(log["tissue_force"][k], [0.0, -applied], rtol=0, atol=1e-11)
+        drive = (ts.stiffness * depth + ts.damping * (speed - vel[k, 1])
+                 + ts.active_amplitude * math.sin(ts.active_omega * t)) if contact else 0.0
+        state = decay * state + (1 - decay) * drive
+    assert contacts == {True, False}  # the surface beats in and out of the tip

@@ -64,7 +64,7 @@ def test_every_message_matches_the_schema_at_the_log_rate(run_dir):
             check_against_schema(body, STATE_SCHEMA)
             assert message.log_time == round(body["t"] * 1e9)  # log_time = sim time
             stamps.append(message.log_time)
-    assert len(stamps) == 200  # 2 s at 100 Hz
+    assert len(stamps) == 201  # 2 s at 100 Hz, and the final state at t = 2 s
     np.testing.assert_array_equal(np.diff(stamps), 10_000_000)
 
 
@@ -85,7 +85,7 @@ def test_metadata_and_model_attachment(run_dir):
 def test_read_back_in_python_as_documented(run_dir):
     out, _ = run_dir
     log = read_state_log(out / "run.mcap")
-    assert log["slave.q"].shape == (200, 2) and log["master.theta_hat"].shape == (200, 3)
+    assert log["slave.q"].shape == (201, 2) and log["master.theta_hat"].shape == (201, 3)
     np.testing.assert_allclose(log.t[:3], [0.0, 0.01, 0.02])
 
 
@@ -94,7 +94,7 @@ def test_truncated_log_keeps_its_finished_chunks(run_dir, tmp_path):
     data = (out / "run.mcap").read_bytes()
     cut = tmp_path / "cut.mcap"
     cut.write_bytes(data[: len(data) - 200])  # loses the summary and footer
-    assert len(read_state_log(cut).t) == 200
+    assert len(read_state_log(cut).t) == 201
     with pytest.raises(LogError, match="not a readable telesurg MCAP log"):
         (tmp_path / "junk.mcap").write_bytes(b"not an mcap file at all")
         read_state_log(tmp_path / "junk.mcap")
@@ -154,7 +154,7 @@ def test_pose_topic_holds_what_a_replay_needs(tmp_path):
                 poses.append(body)
             else:
                 states[body["t"]] = body
-    assert len(poses) == 50 and len(states) == 20
+    assert len(poses) == 51 and len(states) == 21  # the rates over 1 s, and t = 1 s
     model = mujoco.MjModel.from_xml_string(read_state_log(tmp_path).attachments[MODEL_ATTACHMENT].decode())
     data = mujoco.MjData(model)
     for pose in poses:
@@ -179,3 +179,25 @@ def test_progress_bar_on_request_and_not_otherwise(tmp_path):
     hidden = subprocess.run([*args, "--out", str(tmp_path / "b")], capture_output=True, text=True,
                             timeout=120)
     assert hidden.returncode == 0 and hidden.stderr == ""  # stderr is not a terminal here
+
+
+def test_any_cut_or_flipped_byte_gives_data_or_a_log_error(run_dir, tmp_path):
+    """Torn footers, short fields and corrupt chunks: never a traceback, only LogError."""
+    from telesurg.mcapcheck import inspect_log
+
+    data = (run_dir[0] / "run.mcap").read_bytes()
+    broken = tmp_path / "broken.mcap"
+    rng = np.random.default_rng(3)
+    cuts = sorted(set(rng.integers(0, len(data), 60).tolist()) | {len(data) - k for k in range(1, 40)})
+    variants = [data[:c] for c in cuts]
+    for offset in rng.integers(0, len(data), 40).tolist():
+        flipped = bytearray(data)
+        flipped[offset] ^= 0xFF
+        variants.append(bytes(flipped))
+    for variant in variants:
+        broken.write_bytes(variant)
+        for read in (read_state_log, inspect_log):
+            try:
+                read(broken)
+            except LogError:
+                pass

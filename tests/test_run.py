@@ -33,6 +33,7 @@ def test_summary_reports_what_the_log_holds(paper_run):
     e = log["sync_error"]
     assert summary["status"] == "ok"
     assert summary["steps"] == 20000
+    assert log.t[-1] == 20.0 and len(log.t) == 2001  # 100 Hz, and the final state at t = duration
     np.testing.assert_allclose(summary["sync_error"]["final"], e[-1], rtol=0, atol=0)
     np.testing.assert_allclose(summary["sync_error"]["rms"], np.sqrt(np.mean(e**2, axis=0)), rtol=1e-12)
     settle = summary["sync_error"]["settling_time"]
