@@ -160,7 +160,7 @@ def _run(args: argparse.Namespace) -> int:
     if args.from_log and (out / "run.mcap").resolve() == source.resolve():
         return _fail(f"error: --out {out}: would overwrite the log given to --from", 2)
 
-    from telesurg.runner import Interrupted, simulate
+    from telesurg.runner import Interrupted, LiveViewError, simulate
 
     def notify(line: str) -> None:
         print(line, flush=True)
@@ -176,6 +176,8 @@ def _run(args: argparse.Namespace) -> int:
         return _fail(where, 128 + getattr(signal, exc.signal_name, signal.SIGINT))
     except KeyboardInterrupt:
         return _fail(f"run interrupted{_log_note(out)}", 130)
+    except LiveViewError as exc:
+        return _fail(str(exc), 1)
     except Exception as exc:  # a bug or a broken model: say so in one line, keep the log
         return _fail(f"run failed: {type(exc).__name__}: {exc}{_log_note(out)}", 1)
     summary = result.summary()
@@ -238,11 +240,19 @@ def _check(args: argparse.Namespace) -> int:
         path = resolve_log_path(args.log)
     except LogError as exc:
         return _fail(f"error: {exc}", 2)
+    out = None
+    if args.recover is not None:
+        out = Path(args.recover) if args.recover else path.with_suffix(".recovered.mcap")
+        if out.is_dir() or not out.parent.is_dir():
+            return _fail(f"error: --recover {out}: must be a file path in an existing directory", 2)
+        if out.resolve() == path.resolve():
+            return _fail(f"error: --recover {out}: would overwrite the log being recovered", 2)
     try:
         report = inspect_log(path)
         print(format_report(report))
-        if args.recover is not None:
-            out = Path(args.recover) if args.recover else path.with_suffix(".recovered.mcap")
+        if out is not None:
+            if not sum(t.messages for t in report.topics.values()):
+                return _fail(f"nothing to recover: {path} holds no whole message", 1)
             copy = recover_log(path, out)
             print(f"recovered {copy.messages:,} messages into {out} (complete: {str(copy.complete).lower()})")
             return 0
@@ -264,28 +274,69 @@ def _select_gl() -> int | None:
     return None
 
 
+class _RenderInterrupted(BaseException):
+    """SIGINT or SIGTERM during a render (a BaseException, like KeyboardInterrupt)."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+@contextlib.contextmanager
+def _signals_interrupt_the_render():
+    """SIGINT and SIGTERM raise _RenderInterrupted once; later ones are ignored while it cleans up."""
+
+    def stop(signum: int, frame: object) -> None:
+        for s in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(s, signal.SIG_IGN)
+        raise _RenderInterrupted(signum)
+
+    previous = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+
+
 def _render_video(run: str, out: str | None, options: dict | None, progress: bool | None) -> int:
-    """Render a log to MP4 (telesurg.render); ``options`` are VideoSettings fields, None the defaults."""
+    """Render a log to MP4 (telesurg.render); ``options`` are VideoSettings fields, None the defaults.
+
+    SIGINT and SIGTERM stop it like Ctrl-C: the partial file is removed, exit 128 + the signal.
+    """
+    try:
+        with _signals_interrupt_the_render():
+            return _render_video_now(run, out, options, progress)
+    except _RenderInterrupted as exc:
+        return _fail(f"render interrupted by {exc}; no video was written", 128 + exc.signum)
+
+
+def _render_video_now(run: str, out: str | None, options: dict | None, progress: bool | None) -> int:
     try:  # importing mujoco fails on a MUJOCO_GL it does not know
         from telesurg.mcaplog import LogError
         from telesurg.render import RenderSettingsError, VideoSettings, render_video
     except Exception as exc:
-        return _fail(f"render failed: {type(exc).__name__}: {exc}", 1)
+        return _fail(f"render failed: {type(exc).__name__}: {exc}".splitlines()[0], 1)
     try:
         result = render_video(run, out, VideoSettings(**(options or {})), progress=progress)
     except (LogError, RenderSettingsError) as exc:
         return _fail(f"error: {exc}", 2)
     except KeyboardInterrupt:
-        return _fail("render interrupted; no video was written", 130)
+        return _fail("render interrupted by SIGINT; no video was written", 130)
     except Exception as exc:  # RenderError (GL, ffmpeg) or a bug: one line
-        return _fail(f"render failed: {type(exc).__name__}: {exc}", 1)
+        return _fail(f"render failed: {type(exc).__name__}: {exc}".splitlines()[0], 1)
     print(f"wrote {result.path} ({result.frames} frames in {result.wall_seconds:.1f} s, "
           f"{result.frames_per_second:.0f} frames/s, {result.backend})")
     return 0
 
 
 def _render(args: argparse.Namespace) -> int:
-    if (status := _select_gl()) is not None:
+    try:
+        with _signals_interrupt_the_render():  # the GL probe, before _render_video's own handler
+            status = _select_gl()
+    except _RenderInterrupted as exc:
+        return _fail(f"render interrupted by {exc}; no video was written", 128 + exc.signum)
+    if status is not None:
         return status
     options = {"fps": args.fps, "width": args.width, "height": args.height, "camera": args.camera,
                "speed": args.speed}

@@ -4,7 +4,9 @@ mujoco binds its GL backend from ``MUJOCO_GL`` when it is imported, and
 PyOpenGL binds its platform once per process, so a failed EGL attempt cannot
 be retried as OSMesa in the same process. Each backend is therefore probed in
 a short-lived child process, and this module imports neither mujoco nor
-OpenGL itself.
+OpenGL itself. A ``MUJOCO_GL`` the user set is checked the same way: it must
+be one of ALLOWED and make a context in a child process, else the command
+stops with one line saying so.
 """
 
 from __future__ import annotations
@@ -13,17 +15,18 @@ import os
 import subprocess
 import sys
 
+ALLOWED = ("egl", "osmesa", "glfw")  # MUJOCO_GL values telesurg renders with
 PROBE_TIMEOUT = 60.0  # s; a probe only imports mujoco and makes a 16 x 16 context
 
 _PROBE = "from mujoco.{0} import GLContext\nc = GLContext(16, 16)\nc.make_current()\nc.free()\n"
 
 
 class NoOffscreenGL(RuntimeError):
-    """Neither EGL nor OSMesa can create an offscreen OpenGL context here."""
+    """No usable offscreen OpenGL context: neither EGL nor OSMesa, or not the MUJOCO_GL the user set."""
 
 
 def probe(backend: str) -> str | None:
-    """None if an offscreen ``backend`` ("egl" or "osmesa") context can be made here, else why not."""
+    """None if a ``backend`` (one of ALLOWED) context can be made here, else why not (one line)."""
     env = {**os.environ, "MUJOCO_GL": backend}
     try:
         proc = subprocess.run([sys.executable, "-c", _PROBE.format(backend)], env=env,
@@ -40,10 +43,21 @@ def select_backend() -> str | None:
     """Set ``MUJOCO_GL`` to egl, or to osmesa where EGL fails, unless the user set it.
 
     Returns a one-line notice when it fell back to OSMesa, else None. Raises
-    :class:`NoOffscreenGL` when neither backend works. Call it before mujoco
-    is imported.
+    :class:`NoOffscreenGL` when neither backend works, or when the user's
+    ``MUJOCO_GL`` is not one of ALLOWED or cannot make a context. Call it
+    before mujoco is imported.
     """
-    if os.environ.get("MUJOCO_GL"):
+    preset = os.environ.get("MUJOCO_GL")
+    if preset:
+        backend = preset.strip().lower()
+        if backend not in ALLOWED:
+            raise NoOffscreenGL(f"MUJOCO_GL={preset!r} is not a backend telesurg can render with; "
+                                f"allowed: {', '.join(ALLOWED)} (or unset it: egl, else osmesa)")
+        reason = probe(backend)
+        if reason is not None:
+            raise NoOffscreenGL(f"MUJOCO_GL={preset} cannot create an OpenGL context here: {reason} "
+                                f"(try another of {', '.join(ALLOWED)}, or unset it)")
+        os.environ["MUJOCO_GL"] = backend
         return None
     egl = probe("egl")
     if egl is None:

@@ -22,7 +22,9 @@ from __future__ import annotations
 
 import math
 import os
+import subprocess
 import sys
+import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -37,6 +39,11 @@ DEFAULT_CAMERA = "video"  # the MJCF camera used unless --camera says otherwise
 FREE_CAMERA = "free"  # MuJoCo's free camera, framed by the MJCF's <statistic> and <global>
 FRAMING_ASPECT = 16 / 9  # cameras are framed for this; narrower frames widen fovy to keep the width
 FORCE_SCALE = 0.01  # m of arrow per N of force
+#: MuJoCo (4.0.1) draws an mjGEOM_ARROW of size[2] = |to - from| (mjv_connector) only half that long:
+#: shaft to size[2] / 3, head to size[2] / 2. Connectors are stretched by its inverse.
+ARROW_DRAWN_FRACTION = 0.5
+ARROW_WIDTH = 0.01  # m, shaft radius of a long arrow; short ones are thinner (ARROW_MIN_LENGTH..)
+ARROW_MIN_LENGTH = 0.002  # m; shorter arrows (forces under 0.2 N) are not drawn
 MAX_FPS = 240.0
 MAX_SPEED = 100.0
 MAX_SIZE = 4096  # pixels, either side
@@ -137,13 +144,17 @@ def render_video(
     delays = (scenario.channel.forward_delay, scenario.channel.backward_delay)
 
     out_path = Path(out) if out is not None else path.parent / "video.mp4"
-    out_path.parent.mkdir(parents=True, exist_ok=True)
     partial = out_path.with_name(out_path.name + ".partial")
+    _claim_output(out_path, partial)
     backend = os.environ.get("MUJOCO_GL", "egl").lower()
     start = time.perf_counter()
-    scene = OffscreenScene(model, settings.width, settings.height, settings.camera,
-                           attached=scenario.tissue.contact == "attached",
-                           rest_height=float(poses.tissue_position[0, 2]))
+    try:
+        scene = OffscreenScene(model, settings.width, settings.height, settings.camera,
+                               attached=scenario.tissue.contact == "attached",
+                               rest_height=float(poses.tissue_position[0, 2]))
+    except BaseException:
+        partial.unlink(missing_ok=True)
+        raise
     bar = _progress(len(times), progress)
     try:
         with _Encoder(partial, settings.width, settings.height, settings.fps) as encoder:
@@ -160,6 +171,22 @@ def render_video(
             bar.close()
         partial.unlink(missing_ok=True)
     return RenderResult(out_path, len(times), time.perf_counter() - start, backend)
+
+
+def _claim_output(out: Path, partial: Path) -> None:
+    """Refuse an ``out`` that cannot be written (a directory, no permission) before anything renders.
+
+    Creates the parent directories and an empty ``partial`` file, which the encoder then overwrites.
+    """
+    if out.is_dir():
+        raise RenderSettingsError(f"--out {out}: is a directory; give a file name, e.g. {out / 'video.mp4'}")
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        partial.open("wb").close()
+    except FileExistsError:  # mkdir met a file where a folder should be
+        raise RenderSettingsError(f"--out {out}: cannot write there (a parent is not a directory)") from None
+    except OSError as exc:
+        raise RenderSettingsError(f"--out {out}: cannot write there ({exc.strerror or exc})") from None
 
 
 def check_pose_rate(t: np.ndarray, fps: float, speed: float, path: Path) -> None:
@@ -193,33 +220,64 @@ def _progress(total: int, enabled: bool | None):
 
 
 class _Encoder:
-    """RGB frames into ffmpeg's libx264 (imageio-ffmpeg), as a context manager."""
+    """RGB frames into imageio-ffmpeg's ffmpeg (libx264), as a context manager.
+
+    ffmpeg runs in its own session (a Ctrl-C reaches only telesurg, which stops it) with its
+    stderr in a temporary file, so a failure is reported as its last meaningful line.
+    """
 
     def __init__(self, path: Path, width: int, height: int, fps: float) -> None:
-        self._writer = imageio_ffmpeg.write_frames(
-            str(path), (width, height), fps=fps, codec="libx264", quality=None, pix_fmt_in="rgb24",
-            pix_fmt_out="yuv420p", macro_block_size=2, ffmpeg_log_level="error",
-            output_params=list(X264_OPTIONS))
+        from fractions import Fraction
+
+        rate = Fraction(fps).limit_denominator()
+        command = [imageio_ffmpeg.get_ffmpeg_exe(), "-y", "-f", "rawvideo", "-vcodec", "rawvideo",
+                   "-s", f"{width}x{height}", "-pix_fmt", "rgb24", "-r", str(rate), "-i", "-", "-an",
+                   "-vcodec", "libx264", "-pix_fmt", "yuv420p", "-v", "error", *X264_OPTIONS, str(path)]
+        self._log = tempfile.TemporaryFile()
         try:
-            self._writer.send(None)  # starts ffmpeg
-        except (OSError, RuntimeError) as exc:
+            self._process = subprocess.Popen(command, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
+                                             stderr=self._log, start_new_session=True)
+        except OSError as exc:
+            self._log.close()
             raise RenderError(f"cannot start ffmpeg: {exc}") from None
 
     def write(self, frame: np.ndarray) -> None:
         try:
-            self._writer.send(frame)
-        except (OSError, RuntimeError) as exc:
-            raise RenderError(f"ffmpeg failed: {str(exc).strip().splitlines()[-1]}") from None
+            self._process.stdin.write(frame.data)
+        except OSError:  # BrokenPipeError: ffmpeg has exited
+            self._process.stdin = None
+            self._process.wait()
+            raise RenderError(f"ffmpeg failed: {self._error()}") from None
+
+    def _error(self) -> str:
+        self._log.seek(0)
+        text = self._log.read().decode(errors="replace")
+        return ffmpeg_error_line(text) or f"exit status {self._process.returncode}"
 
     def __enter__(self) -> _Encoder:
         return self
 
     def __exit__(self, exc_type, *exc: object) -> None:
+        process = self._process
         try:
-            self._writer.close()
-        except (OSError, RuntimeError) as err:
-            if exc_type is None:
-                raise RenderError(f"ffmpeg failed: {err}") from None
+            if exc_type is not None:  # an error or an interrupt: the file is abandoned
+                process.kill()
+                process.wait()
+                return
+            try:
+                if process.stdin is not None:
+                    process.stdin.close()
+            except OSError:
+                pass
+            if process.wait() != 0:
+                raise RenderError(f"ffmpeg failed: {self._error()}")
+        finally:
+            if process.stdin is not None:
+                try:
+                    process.stdin.close()
+                except OSError:
+                    pass
+            self._log.close()
 
 
 # --- MuJoCo glue -------------------------------------------------------------------------------------
@@ -256,10 +314,13 @@ class OffscreenScene:
         model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)
         model.vis.global_.offheight = max(model.vis.global_.offheight, height)
         self._gl = _gl_context(width, height)
-        self.context = mujoco.MjrContext(model, font_scale(height))
+        self.context = mujoco.MjrContext(model, font_scale(width, height))
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self.context)
         self.scene = mujoco.MjvScene(model, maxgeom=model.ngeom + 32)
-        if _optional_id(model, mujoco.mjtObj.mjOBJ_GEOM, "backdrop") is not None:
+        # Frames narrower than FRAMING_ASPECT widen the field of view past the backdrop's top corner
+        # (black without the skybox), so they keep the skybox.
+        if (_optional_id(model, mujoco.mjtObj.mjOBJ_GEOM, "backdrop") is not None
+                and width / height >= FRAMING_ASPECT - 1e-9):
             self.scene.flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = 0  # hidden by the backdrop; 10-20% of a frame
         self.option = mujoco.MjvOption()
         self.option.sitegroup[:] = 0  # sites are for the code, not the audience
@@ -268,6 +329,12 @@ class OffscreenScene:
         self._pixels = np.empty((height, width, 3), dtype=np.uint8)
         self._frame = np.empty_like(self._pixels)
         self._tips = [_optional_id(model, mujoco.mjtObj.mjOBJ_SITE, f"{s}/tip") for s in ("master", "slave")]
+        tip_geoms = [_optional_id(model, mujoco.mjtObj.mjOBJ_GEOM, f"{s}/tip") for s in ("master", "slave")]
+        # Arrows start on the tip ball's surface, so even a small force shows outside the ball, and
+        # on its camera side (-y) by the link's radius, so one along the link is drawn in front of it.
+        self._tip_radii = [float(model.geom_size[g][0]) if g is not None else 0.0 for g in tip_geoms]
+        links = [_optional_id(model, mujoco.mjtObj.mjOBJ_GEOM, f"{s}/link2") for s in ("master", "slave")]
+        self._link_radii = [float(model.geom_size[g][0]) if g is not None else 0.0 for g in links]
         self._shoulders = [_optional_id(model, mujoco.mjtObj.mjOBJ_BODY, f"{s}/link1")
                            for s in ("master", "slave")]
         tip_geom = _optional_id(model, mujoco.mjtObj.mjOBJ_GEOM, "slave/tip")
@@ -300,15 +367,23 @@ class OffscreenScene:
                                mujoco.mjtCatBit.mjCAT_ALL, self.scene)
         if self._surface is not None and self._floor_height is not None:
             self._add_stand()
-        for site, force, colour in zip(self._tips, (force_master, force_slave),
-                                       (OPERATOR_COLOUR, TISSUE_FORCE_COLOUR)):
+        for site, radius, front, force, colour in zip(
+                self._tips, self._tip_radii, self._link_radii, (force_master, force_slave),
+                (OPERATOR_COLOUR, TISSUE_FORCE_COLOUR)):
             if site is not None:
-                self._add_arrow(d.site_xpos[site], force, colour)
+                self._add_arrow(arrow_segment(d.site_xpos[site], radius, force, front), colour)
         mujoco.mjr_render(self._rect, self.scene, self.context)
         self._draw_text(overlay)
         mujoco.mjr_readPixels(self._pixels, None, self._rect, self.context)
         np.copyto(self._frame, self._pixels[::-1])  # OpenGL's rows start at the bottom
         return self._frame
+
+    def view_camera(self) -> mujoco.MjvGLCamera:
+        """The camera the last frame was seen from: mjr_render's mono view, the mean of the two eyes.
+
+        (scene.camera[0] alone is the left eye, model.vis.global_.ipd / 2 to the side.)
+        """
+        return mujoco.mjv_averageCamera(self.scene.camera[0], self.scene.camera[1])
 
     def close(self) -> None:
         self.context.free()
@@ -354,16 +429,18 @@ class OffscreenScene:
                                 np.array([centre[0], centre[1], middle]), np.eye(3).ravel(),
                                 np.array(colour, dtype=np.float32))
 
-    def _add_arrow(self, tip: np.ndarray, force: np.ndarray, colour: tuple) -> None:
-        vector = np.array([force[0], 0.0, force[1]]) * FORCE_SCALE  # arm plane (horizontal, vertical) -> x, z
-        if np.linalg.norm(vector) < 0.005:
+    def _add_arrow(self, segment: tuple[np.ndarray, np.ndarray] | None, colour: tuple) -> None:
+        if segment is None:
             return
         geom = self._new_geom()
         if geom is None:
             return
+        start, end = segment
+        length = float(np.linalg.norm(end - start))
         mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_ARROW, np.zeros(3), np.zeros(3), np.zeros(9),
                             np.array(colour, dtype=np.float32))
-        mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_ARROW, 0.014, tip, tip + vector)
+        mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_ARROW, arrow_width(length), start,
+                             start + (end - start) / ARROW_DRAWN_FRACTION)
         geom.emission = 0.25
 
     def _new_geom(self):
@@ -375,7 +452,7 @@ class OffscreenScene:
 
     def _draw_text(self, overlay: tuple[str, str]) -> None:
         con, rect = self.context, self._rect
-        glcam = self.scene.camera[0]
+        glcam = self.view_camera()
         for body, label in zip(self._shoulders, ("master", "slave")):
             if body is None:
                 continue
@@ -448,6 +525,20 @@ def _camera(model: mujoco.MjModel, name: str | None, aspect: float) -> mujoco.Mj
 # --- pure maths --------------------------------------------------------------------------------------
 
 
+#: ffmpeg's closing lines that repeat, rather than say, what went wrong.
+_FFMPEG_GENERIC = ("conversion failed", "exiting normally", "error splitting the argument list",
+                   "error opening output files")
+
+
+def ffmpeg_error_line(stderr: str) -> str:
+    """The last line of ffmpeg's stderr that says what went wrong ('' if none), on one line."""
+    lines = [line.strip() for line in stderr.splitlines() if line.strip()]
+    for line in reversed(lines):
+        if not line.lower().startswith(_FFMPEG_GENERIC):
+            return line
+    return lines[-1] if lines else ""
+
+
 def required_pose_rate(fps: float, speed: float) -> float:
     """Pose samples per sim second a video needs: one per frame, frames speed / fps sim seconds apart."""
     return fps / speed
@@ -476,28 +567,71 @@ def tissue_heights(x: np.ndarray, y: np.ndarray, thickness: float, rest: float, 
 
     The tissue is an elliptical dome over the grid's rectangle, rising from
     its base (rest - thickness, where the stand is) to ``level`` at the centre;
-    outside the ellipse it sinks 1 cm below the base, hidden in the stand. The
-    rim stays on the base, so a beat (``level`` != ``rest``) swells the dome.
+    outside the ellipse it sinks to 1 cm below the base, hidden in the stand.
+    The dome's profile is linear in the ellipse's level set near the rim
+    (RIM_BLEND), so the drawn surface meets the stand along the ellipse rather
+    than along the grid's cells. The rim stays on the base, so a beat (``level``
+    != ``rest``) swells the dome.
     Under the tip the surface is displaced to ``contact`` by a Gaussian bump of
     standard deviation ``dent_radius``, tapered to zero at the rim; it never
     sinks below 1 cm above the base.
     """
     half_x, half_y = abs(x[-1]), abs(y[-1])
     xx, yy = np.meshgrid(x, y)
-    inside = np.clip(1.0 - (xx / half_x) ** 2 - (yy / half_y) ** 2, 0.0, None)
+    level_set = 1.0 - (xx / half_x) ** 2 - (yy / half_y) ** 2  # 1 at the centre, 0 on the rim
+    inside = np.clip(level_set, 0.0, None)
+    profile = _dome_profile(level_set)
     base = rest - thickness
-    heights = base + np.sqrt(inside) * (level - base)
+    heights = base + profile * (level - base)
     taper_at_tip = max(1.0 - (tip_x / half_x) ** 2, 1e-3)
-    under_tip = base + math.sqrt(taper_at_tip) * (level - base)
+    under_tip = base + float(_dome_profile(np.array(taper_at_tip))) * (level - base)
     bump = np.exp(-((xx - tip_x) ** 2 + yy ** 2) / (2.0 * dent_radius ** 2)) * inside / taper_at_tip
     heights += (contact - under_tip) * bump
-    heights = np.maximum(heights, base + 0.01 * np.sqrt(inside))  # pressed flat, never through the stand
-    return np.where(inside > 0.0, heights, base - 0.01)
+    # Pressed flat, never through the stand; outside the rim, no lower than 1 cm under the base.
+    floor = np.where(level_set > 0.0, base + 0.01 * profile, base - 0.01)
+    return np.maximum(heights, floor)
 
 
-def font_scale(height: int) -> int:
-    """MuJoCo font scale (percent) for a frame ``height`` pixels tall: text about 1/30 of the height."""
-    return 100 if height <= 540 else 150 if height <= 800 else 200
+RIM_BLEND = 0.15  # level set of the ellipse under which the dome's profile is linear (about 2 grid cells)
+
+
+def _dome_profile(level_set: np.ndarray) -> np.ndarray:
+    """sqrt(level_set) (an ellipsoid's cap), linear below RIM_BLEND and through the rim (< 0 outside)."""
+    return np.where(level_set >= RIM_BLEND, np.sqrt(np.maximum(level_set, RIM_BLEND)),
+                    level_set / math.sqrt(RIM_BLEND))
+
+
+def arrow_segment(tip: np.ndarray, radius: float, force: np.ndarray, front: float = 0.0,
+                  scale: float = FORCE_SCALE) -> tuple[np.ndarray, np.ndarray] | None:
+    """World (start, end) of the drawn arrow of a tip force (arm plane: horizontal, vertical -> x, z).
+
+    The arrow is parallel to the force and ``scale`` m per N long. It starts on the surface of the
+    tip ball (``radius``), on the force's side and ``front`` m towards the cameras (-y, out of the
+    arm plane): tip + sqrt(radius^2 - front^2) u - front y for the force's direction u. None when
+    shorter than ARROW_MIN_LENGTH.
+    """
+    vector = np.array([force[0], 0.0, force[1]], dtype=float) * scale
+    length = float(np.linalg.norm(vector))
+    if not length >= ARROW_MIN_LENGTH:  # also NaN
+        return None
+    front = min(front, radius)
+    start = (np.asarray(tip, dtype=float) + math.sqrt(radius ** 2 - front ** 2) * vector / length
+             - np.array([0.0, front, 0.0]))
+    return start, start + vector
+
+
+def arrow_width(length: float) -> float:
+    """Shaft radius (m) of an arrow ``length`` m long: ARROW_WIDTH, thinner for short arrows."""
+    return min(ARROW_WIDTH, 0.25 * length)
+
+
+def font_scale(width: int, height: int) -> int:
+    """MuJoCo font scale (percent): text about 1/30 of the height of a 16:9 frame as wide as this one.
+
+    Portrait and narrow frames are scaled by their width, so the overlay fits across them.
+    """
+    size = min(height, width * 9 / 16)
+    return 100 if size <= 540 else 150 if size <= 800 else 200
 
 
 def widened_fovy(fovy: float, aspect: float, framing_aspect: float = FRAMING_ASPECT) -> float:
