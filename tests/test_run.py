@@ -120,3 +120,21 @@ def test_unilateral_contact_presses_only_while_in_contact(tmp_path):
 
 def test_log_topic_is_the_documented_one():
     assert STATE_TOPIC == "/telesurg/state"
+
+
+@pytest.mark.parametrize("integrator", ["euler", "rk4", "implicitfast"])
+def test_coarse_timesteps_do_not_trip_on_the_drawn_tissue(integrator):
+    """At dt = 10 ms the loop still converges; the tissue body's servo must not diverge first."""
+    scenario = load_scenario(None, ["simulation.timestep=0.01", f'simulation.integrator="{integrator}"'])
+    result = simulate(scenario, None, progress=False)
+    assert result.status == "ok", result.message
+    assert np.all(np.abs(result.sync_error[-1]) < 0.01 * np.abs(result.sync_error[0]))
+
+
+def test_issue_level_keys_alone_never_trip_on_derived_rates():
+    # 50 Hz logging at a 20 ms step: pose and scene rates follow log_rate.
+    scenario = load_scenario(None, ["simulation.timestep=0.02", "simulation.log_rate=50"])
+    assert scenario.log_every == scenario.pose_every == scenario.scene_every == 1
+    scenario = load_scenario(None, ["simulation.timestep=0.004", "simulation.log_rate=50"])
+    assert scenario.log_every == scenario.pose_every == scenario.scene_every == 5
+    assert load_scenario().scene_every == 20  # 50 Hz from 100 Hz logging
