@@ -86,7 +86,7 @@ def scene_overhead(plant, scenario, trials: int) -> None:
             state_only.append(loop_steps_per_second(plant, scenario, tmp, scene=False))
             with_scene.append(loop_steps_per_second(plant, scenario, tmp, scene=True))
     state_sps, scene_sps = statistics.median(state_only), statistics.median(with_scene)
-    rate = scenario.simulation.scene_rate
+    rate = 1.0 / (scenario.scene_every * scenario.simulation.timestep)  # scene_rate 0 is derived
     for name, sps in (("closed loop + MCAP, state only", state_sps),
                       (f"closed loop + MCAP + scene {rate:g} Hz", scene_sps)):
         print(f"{name + ':':38s} {sps:10,.0f} steps/s  ({1e6 / sps:6.2f} us/step)")
