@@ -112,14 +112,13 @@ def _run_options_error(args: argparse.Namespace) -> str | None:
 
 
 @contextlib.contextmanager
-def _signals_interrupt_the_run():
-    """SIGINT and SIGTERM raise runner.Interrupted once; later ones are ignored while the log is finished."""
-    from telesurg.runner import Interrupted
+def _signals_raise(make_exception):
+    """SIGINT and SIGTERM raise make_exception(signum) once; later ones are ignored while it cleans up."""
 
     def stop(signum: int, frame: object) -> None:
         for s in (signal.SIGINT, signal.SIGTERM):
             signal.signal(s, signal.SIG_IGN)
-        raise Interrupted(signal.Signals(signum).name)
+        raise make_exception(signum)
 
     previous = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
@@ -166,7 +165,7 @@ def _run(args: argparse.Namespace) -> int:
         print(line, flush=True)
 
     try:
-        with _signals_interrupt_the_run():
+        with _signals_raise(lambda signum: Interrupted(signal.Signals(signum).name)):
             result = simulate(scenario, out, progress=args.progress, scene=args.scene,
                               live_port=(8765 if args.port is None else args.port) if args.live else None,
                               realtime=args.realtime, notify=notify)
@@ -282,30 +281,13 @@ class _RenderInterrupted(BaseException):
         self.signum = signum
 
 
-@contextlib.contextmanager
-def _signals_interrupt_the_render():
-    """SIGINT and SIGTERM raise _RenderInterrupted once; later ones are ignored while it cleans up."""
-
-    def stop(signum: int, frame: object) -> None:
-        for s in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(s, signal.SIG_IGN)
-        raise _RenderInterrupted(signum)
-
-    previous = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield
-    finally:
-        for s, handler in previous.items():
-            signal.signal(s, handler)
-
-
 def _render_video(run: str, out: str | None, options: dict | None, progress: bool | None) -> int:
     """Render a log to MP4 (telesurg.render); ``options`` are VideoSettings fields, None the defaults.
 
     SIGINT and SIGTERM stop it like Ctrl-C: the partial file is removed, exit 128 + the signal.
     """
     try:
-        with _signals_interrupt_the_render():
+        with _signals_raise(_RenderInterrupted):
             return _render_video_now(run, out, options, progress)
     except _RenderInterrupted as exc:
         return _fail(f"render interrupted by {exc}; no video was written", 128 + exc.signum)
@@ -332,7 +314,7 @@ def _render_video_now(run: str, out: str | None, options: dict | None, progress:
 
 def _render(args: argparse.Namespace) -> int:
     try:
-        with _signals_interrupt_the_render():  # the GL probe, before _render_video's own handler
+        with _signals_raise(_RenderInterrupted):  # the GL probe, before _render_video's own handler
             status = _select_gl()
     except _RenderInterrupted as exc:
         return _fail(f"render interrupted by {exc}; no video was written", 128 + exc.signum)

@@ -19,7 +19,7 @@ from mcap.stream_reader import StreamReader, breakup_chunk
 from mcap.writer import CompressionType, Writer
 
 from telesurg.mcaplog import READ_ERRORS, LogError, resolve_log_path
-from telesurg.scenario import Scenario, ScenarioError, parse_override, scenario_from_dict
+from telesurg.scenario import Scenario, scenario_from_dict, with_overrides
 
 
 @dataclass
@@ -191,11 +191,4 @@ def logged_scenario(run: str | Path, overrides: list[str] = ()) -> Scenario:
                        + (f" ({report.stopped_by})" if report.stopped_by else ""))
     if "sha256" in stored and hashlib.sha256(stored["json"].encode()).hexdigest() != stored["sha256"]:
         raise LogError(f"{path}: scenario metadata does not match its sha256")
-    data = json.loads(stored["json"])
-    for text in overrides:
-        section, key, value = parse_override(text)
-        table = data.setdefault(section, {})
-        if not isinstance(table, dict):
-            raise ScenarioError(f"[{section}]: expected a table of keys, got {table!r}")
-        table[key] = value
-    return scenario_from_dict(data)
+    return scenario_from_dict(with_overrides(json.loads(stored["json"]), overrides))

@@ -295,13 +295,18 @@ def load_scenario(path: str | Path | None = None, overrides: list[str] = ()) -> 
             raise ScenarioError(f"{p}: not a UTF-8 text file") from None
         except tomllib.TOMLDecodeError as exc:
             raise ScenarioError(f"{p}: malformed TOML: {exc}") from None
+    return scenario_from_dict(with_overrides(data, overrides))
+
+
+def with_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any]:
+    """TOML-shaped data with each ``section.key=value`` override written in (in place)."""
     for text in overrides:
         section, key, value = parse_override(text)
         table = data.setdefault(section, {})
         if not isinstance(table, dict):
             raise ScenarioError(f"[{section}]: expected a table of keys, got {table!r}")
         table[key] = value
-    return scenario_from_dict(data)
+    return data
 
 
 def reference_rows() -> list[tuple[str, str, str, str, str]]:
