@@ -138,9 +138,10 @@ def _hysteresis(log: StateLog, title: str):
     fig, ax = plt.subplots(figsize=FIGURE_SIZE)
     depth = penetration(log) * 1e3
     force = -log["tissue_force"][:, 1]  # the tissue's push back on the tip, up positive
-    points = ax.scatter(depth, force, c=log.t, s=3, cmap="viridis")
-    ax.plot(depth, force, color="0.5", linewidth=0.5, alpha=0.6)
+    points = ax.scatter(depth, force, c=log.t, s=3, cmap="viridis", label="samples, coloured by time")
+    ax.plot(depth, force, color="0.5", linewidth=0.5, alpha=0.6, label="trajectory")
     fig.colorbar(points, ax=ax, label="time (s)")
+    ax.legend(loc="upper left")
     ax.set_xlabel("penetration (mm)")
     ax.set_ylabel("tissue normal force on the tip (N)")
     ax.set_title(title)

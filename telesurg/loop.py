@@ -235,8 +235,8 @@ class ClosedLoop:
         at_slave = forward(master_message(qm, dqm))
         at_master = backward(slave_message(qs, dqs))
         logged = k % self.sample_every == 0
-        theta_m = self.master.theta_hat  # theta_hat(k), before torque() advances it
-        theta_s = self.slave.theta_hat
+        if logged:  # theta_hat(k), before torque() advances it
+            theta_m, theta_s = self.master.theta_hat, self.slave.theta_hat
         tau_m = master_torque(qm, dqm, at_master)
         tau_s = slave_torque(qs, dqs, at_slave)
         q_delayed, tip_delayed = sync_delay((qm, (xm, ym)))
