@@ -327,19 +327,9 @@ def _render(args: argparse.Namespace) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
-    if args.command == "check":
-        return _check(args)
-    if args.command == "run":
-        return _run(args)
-    if args.command == "scenario":
-        return _scenario(args)
-    if args.command == "report":
-        return _report(args)
-    if args.command == "reproduce":
-        return _reproduce(args)
-    if args.command == "render":
-        return _render(args)
-    raise AssertionError(args.command)
+    commands = {"run": _run, "scenario": _scenario, "check": _check, "report": _report,
+                "reproduce": _reproduce, "render": _render}
+    return commands[args.command](args)
 
 
 if __name__ == "__main__":
