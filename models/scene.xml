@@ -5,7 +5,9 @@
 <mujoco model="telesurg">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="0.001" integrator="Euler" gravity="0 0 -9.81">
-    <flag contact="disable"/>
+    <!-- autoreset off: a run that blows up is reported as diverged at its next sample (with its
+         log and the native engine's state in userdata intact), not silently restarted. -->
+    <flag contact="disable" autoreset="disable"/>
   </option>
 
   <!-- Video settings (telesurg render): 4x multisampling, no shadow map and

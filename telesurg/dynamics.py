@@ -1,9 +1,9 @@
 """Analytic dynamics of the paper's 2-link planar arm (NOTES.md, eq. 3).
 
 Pure functions of arrays: nothing here knows about MuJoCo. Each quantity has a
-scalar kernel (``*_terms``) used by the per-step controller, where building
-small NumPy arrays would cost more than the arithmetic, and an array form for
-everyone else. Both forms share the kernel, so there is one implementation.
+scalar kernel (``*_terms``, :mod:`telesurg.kernel` form) used by the per-step
+controllers of both engines, and an array form for everyone else. Both forms
+share the kernel, so there is one implementation.
 
 Conventions: q = (q1, q2) in rad, q1 from the horizontal, counter-clockwise
 positive, q2 relative to link 1. Point masses m1, m2 (kg) at the link tips,
@@ -18,6 +18,8 @@ from math import cos, sin
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from telesurg.kernel import kernel
+
 Array = NDArray[np.float64]
 
 
@@ -26,6 +28,7 @@ def theta_from_masses(m1: float, m2: float, l1: float, l2: float) -> Array:
     return np.array([m2 * l2 * l2, m2 * l1 * l2, (m1 + m2) * l1 * l1])
 
 
+@kernel
 def mass_matrix_terms(q2: float, th1: float, th2: float, th3: float) -> tuple[float, float, float]:
     """(M11, M12, M22) of M(q); M22 = theta1 (NOTES.md corrects the paper's m1 l2^2)."""
     c2 = cos(q2)
@@ -47,6 +50,7 @@ def coriolis_matrix(q: ArrayLike, dq: ArrayLike, theta: ArrayLike) -> Array:
     return np.array([[-h * dq[1], -h * (dq[0] + dq[1])], [h * dq[0], 0.0]])
 
 
+@kernel
 def gravity_terms(
     q1: float, q2: float, th2: float, th3: float, g_over_l1: float
 ) -> tuple[float, float]:
@@ -62,6 +66,7 @@ def gravity_torque(q: ArrayLike, theta: ArrayLike, l1: float, g: float) -> Array
     return np.array(gravity_terms(q[0], q[1], theta[1], theta[2], g / l1))
 
 
+@kernel
 def tip_terms(
     q1: float, q2: float, dq1: float, dq2: float, l1: float, l2: float
 ) -> tuple[float, float, float, float]:
@@ -90,6 +95,7 @@ def tip_jacobian(q: ArrayLike, l1: float, l2: float) -> Array:
     )
 
 
+@kernel
 def regressor_terms(
     q1: float, q2: float, dq1: float, dq2: float, lam: float, g_over_l1: float
 ) -> tuple[float, float, float, float, float]:

@@ -19,7 +19,6 @@ import numpy as np  # noqa: E402
 from telesurg.dynamics import theta_from_masses  # noqa: E402
 from telesurg.mcaplog import StateLog  # noqa: E402
 from telesurg.metrics import delayed  # noqa: E402
-from telesurg.tissue import HeartSurface  # noqa: E402
 
 Format = Literal["png", "svg", "pdf"]
 FIGURE_SIZE = (7.0, 4.2)  # in
@@ -120,29 +119,30 @@ def _tip_paths(log: StateLog, title: str):
     return fig
 
 
-def penetration(log: StateLog) -> np.ndarray:
-    """Depth of the slave tip into the tissue along the vertical (m, > 0 pressing in).
+def penetration(log: StateLog) -> tuple[np.ndarray, str]:
+    """What the tissue's vertical deformation is, and its axis label (m, > 0 pressing in).
 
-    Attached contact: the tip's downward displacement from its start.
-    Unilateral: the beating surface's height minus the tip's.
+    Unilateral contact: the logged penetration, the beating surface's height
+    minus the tip's. Attached contact: the deformation, the tip's downward
+    displacement from its start (the tissue follows the tip both ways, so it
+    can be negative: the tissue is then pulled up).
     """
-    tissue = log.scenario().tissue
+    if "penetration" in log.fields:
+        return log["penetration"], "penetration, surface minus tip height (mm)"
     y = log["slave.tip"][:, 1]
-    if tissue.contact == "attached":
-        return y[0] - y
-    surface = HeartSurface(tissue.surface_offset, tissue.surface_amplitude, tissue.surface_omega)
-    return np.array([surface.height(t, y[0]) for t in log.t]) - y
+    return y[0] - y, "deformation, the attached tip's downward displacement (mm)"
 
 
 def _hysteresis(log: StateLog, title: str):
     fig, ax = plt.subplots(figsize=FIGURE_SIZE)
-    depth = penetration(log) * 1e3
+    depth, label = penetration(log)
+    depth = depth * 1e3
     force = -log["tissue_force"][:, 1]  # the tissue's push back on the tip, up positive
     points = ax.scatter(depth, force, c=log.t, s=3, cmap="viridis", label="samples, coloured by time")
     ax.plot(depth, force, color="0.5", linewidth=0.5, alpha=0.6, label="trajectory")
     fig.colorbar(points, ax=ax, label="time (s)")
     ax.legend(loc="upper left")
-    ax.set_xlabel("penetration (mm)")
+    ax.set_xlabel(label)
     ax.set_ylabel("tissue normal force on the tip (N)")
     ax.set_title(title)
     return fig

@@ -46,7 +46,7 @@ from foxglove.messages import (
     Vector3,
 )
 
-from telesurg.loop import Sample
+from telesurg.engine.rows import Sample
 from telesurg.model import SIDES, Plant
 from telesurg.scenario import Scenario
 
@@ -70,12 +70,10 @@ DEFAULT_GEOM_RGBA = (0.5, 0.5, 0.5, 1.0)  # MuJoCo's: a geom rgba other than thi
 class FoxgloveScene:
     """Writes the 3D scene of one run; call :meth:`write` with every sample the loop makes."""
 
-    def __init__(self, context: foxglove.Context, plant: Plant, scenario: Scenario,
-                 contact_changes: list[tuple[float, bool]] | None = None) -> None:
+    def __init__(self, context: foxglove.Context, plant: Plant, scenario: Scenario) -> None:
         self.plant = plant
         self.messages = 0
         self._every = scenario.scene_every
-        self._contact_changes = contact_changes
         self._pending: list[str] = []  # events for t = 0, logged with the first sample
         self._transforms = FrameTransformsChannel(TRANSFORMS_TOPIC, context=context)
         self._model_channel = SceneUpdateChannel(MODEL_TOPIC, context=context)
@@ -90,16 +88,11 @@ class FoxgloveScene:
         self._bases = {side: plant.arm(side).base for side in SIDES}
 
     def write(self, s: Sample) -> None:
-        """Log what this step owes: contact events always, the scene every scene_every steps."""
+        """Log what this step owes: the scene every scene_every steps."""
         if self._pending:
             for message in self._pending:
                 self.event(0.0, message)
             self._pending.clear()
-        changes = self._contact_changes
-        if changes:
-            for t, contact in changes:
-                self.event(t, "contact made" if contact else "contact lost")
-            changes.clear()
         if s.step % self._every:
             return
         stamp = round(s.t * 1e9)

@@ -18,14 +18,13 @@ from typing import Any
 
 import foxglove
 import numpy as np
-import orjson
 import zstandard
 from foxglove.mcap import MCAPWriteOptions
 from mcap.exceptions import McapError
 from mcap.records import Attachment, Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 
-from telesurg.loop import Sample
+from telesurg.engine.rows import StateEncoder, encode_pose
 from telesurg.provenance import provenance, scenario_hash
 from telesurg.scenario import Scenario
 
@@ -48,10 +47,10 @@ _ARM_SCHEMA = {
         "q": _vec(2, "joint angles, rad"),
         "dq": _vec(2, "joint speeds, rad/s"),
         "tau": _vec(2, "joint torques, N m"),
-        "theta_hat": _vec(3, "parameter estimate used at t"),
+        "theta_hat": _vec(3, "parameter estimate used at t (adaptive law only)"),
         "tip": _vec(2, "tip in the arm's plane relative to the shoulder, m"),
     },
-    "required": ["q", "dq", "tau", "theta_hat", "tip"],
+    "required": ["q", "dq", "tau", "tip"],
 }
 
 STATE_SCHEMA = {
@@ -64,9 +63,15 @@ STATE_SCHEMA = {
         "slave": _ARM_SCHEMA,
         "operator_force": _vec(2, "F_h at the master tip, N"),
         "tissue_force": _vec(2, "F_e, the slave tip on the tissue, N"),
-        "sync_error": _vec(2, "q_master(t - forward_delay) - q_slave(t), rad"),
+        "sync_error": _vec(2, "q_master(s) - q_slave(t), s the send step of the sample the slave holds, rad"),
+        "forward_age": {"type": "number", "description": "age of the master sample the slave holds, s"},
+        "backward_age": {"type": "number", "description": "age of the slave sample the master holds, s"},
+        "active_force": {"type": "number", "description": "the tissue's active force a(t), N"},
+        "penetration": {"type": "number", "description": "unilateral contact: y_surface - y_tip, m"},
+        "in_contact": {"type": "number", "description": "unilateral contact: 1 in contact, else 0"},
     },
-    "required": ["t", "master", "slave", "operator_force", "tissue_force", "sync_error"],
+    "required": ["t", "master", "slave", "operator_force", "tissue_force", "sync_error", "forward_age",
+                 "backward_age", "active_force"],
 }
 
 
@@ -102,35 +107,6 @@ def versions() -> dict[str, str]:
     return provenance()
 
 
-def sample_message(s: Sample) -> dict[str, Any]:
-    return {
-        "t": s.t,
-        "master": {"q": s.q_master, "dq": s.dq_master, "tau": s.tau_master,
-                   "theta_hat": s.theta_hat_master, "tip": s.tip_master},
-        "slave": {"q": s.q_slave, "dq": s.dq_slave, "tau": s.tau_slave,
-                  "theta_hat": s.theta_hat_slave, "tip": s.tip_slave},
-        "operator_force": s.operator_force,
-        "tissue_force": s.tissue_force,
-        "sync_error": s.sync_error,
-    }
-
-
-def pose_message(s: Sample) -> dict[str, Any]:
-    return {"t": s.t, "qpos": s.qpos, "tissue_position": s.tissue_position,
-            "tissue_quaternion": s.tissue_quaternion}
-
-
-def encode_sample(s: Sample) -> bytes:
-    """The JSON of :func:`sample_message`.
-
-    orjson prints each float as its shortest round-tripping decimal, like
-    repr(), but in Rust: ~25x faster than json.dumps here, where formatting
-    41 full-precision doubles per message would otherwise be the single
-    largest cost of a logged run. Non-finite samples are never logged.
-    """
-    return orjson.dumps(sample_message(s))
-
-
 class StateLogWriter:
     """Writes one run's MCAP file with foxglove-sdk. As a context manager, finishes it on exit.
 
@@ -139,8 +115,9 @@ class StateLogWriter:
     """
 
     def __init__(self, path: str | Path, scenario: Scenario, mjcf: str,
-                 context: foxglove.Context | None = None) -> None:
+                 context: foxglove.Context | None = None, encoder: StateEncoder | None = None) -> None:
         self.path = Path(path)
+        self._encode = (encoder or StateEncoder(scenario.paper_law, scenario.tissue.contact == "unilateral")).state
         self.context = context or foxglove.Context()
         # Single-threaded compression keeps the second core free for the next run.
         options = MCAPWriteOptions(compression_threads=0)
@@ -167,16 +144,15 @@ class StateLogWriter:
         self._closed = False
         self.flush()  # header, metadata and model on disk before the first step: a killed run keeps them
 
-    def write(self, sample: Sample, final: bool = False) -> None:
-        """Log what this step owes: /telesurg/state and/or /telesurg/pose; flush if FLUSH_INTERVAL passed."""
-        if time.perf_counter() - self._flushed_at >= FLUSH_INTERVAL:
-            self.flush()
-        stamp = round(sample.t * 1e9)
-        if final or sample.step % self._log_every == 0:
-            self._log_state(encode_sample(sample), stamp, None)
+    def write(self, row: list[float], final: bool = False) -> None:
+        """Log what a sampled step's row owes: /telesurg/state and/or /telesurg/pose."""
+        stamp = round(row[1] * 1e9)
+        step = int(row[0])
+        if final or step % self._log_every == 0:
+            self._log_state(self._encode(row), stamp, None)
             self.messages += 1
-        if final or sample.step % self._pose_every == 0:
-            self._log_pose(orjson.dumps(pose_message(sample)), stamp, None)
+        if final or step % self._pose_every == 0:
+            self._log_pose(encode_pose(row), stamp, None)
 
     def flush(self) -> None:
         """End the current chunk and write it out: what a crash can no longer lose."""

@@ -11,6 +11,8 @@ Definitions (used in summary.json and the README):
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -86,3 +88,86 @@ def final_window(t: ArrayLike, window: float = ULTIMATE_WINDOW) -> np.ndarray:
     """Boolean mask of the samples in the last ``window`` seconds."""
     t = np.asarray(t, dtype=float)
     return t >= t[-1] - window
+
+
+# -- Accumulated as the run goes (kernel form: both engines call these) ------------------------
+#
+# summary.json's statistics, kept in one flat buffer so memory stays flat
+# whatever the duration (MODELS.md section 6). Logged-sample statistics are
+# updated at every /telesurg/state sample (including the final one at t =
+# duration); physics-step statistics at every step k = 0..n-1; network ages
+# and contact at every sampled step 0..n.
+
+from telesurg.kernel import kernel  # noqa: E402
+
+(N_LOGGED, SUMSQ_E1, SUMSQ_E2, E0_1, E0_2, E_LAST_1, E_LAST_2, THRESHOLD, SETTLED_AT, UNSETTLED,
+ PEAK_FORCE, SUMSQ_FORCE, STEPS_ABOVE, PEAK_PENETRATION, CONTACT_LOSSES, WAS_IN_CONTACT,
+ OPERATOR_IN, TISSUE_OUT, LOWEST_NET, THETA_M, _T2, _T3, THETA_S, _T5, _T6,
+ AGE_SUM_F, AGE_MAX_F, AGE_SUM_B, AGE_MAX_B, AGE_SAMPLES, PHYSICS_STEPS, FORCE_LIMIT) = range(32)
+ACCUMULATORS = 32
+
+
+def initial_accumulators(force_limit: float) -> list[float]:
+    m = [0.0] * ACCUMULATORS
+    m[FORCE_LIMIT] = force_limit
+    return m
+
+
+@kernel
+def accumulate_sample(M, m, t, e1, e2, fx, fy, penetration, tm1, tm2, tm3, ts1, ts2, ts3):
+    """A /telesurg/state sample: sync error RMS, initial and final values, settling; force and penetration."""
+    if M[m + N_LOGGED] == 0.0:
+        M[m + E0_1] = e1
+        M[m + E0_2] = e2
+        M[m + THRESHOLD] = SETTLING_FRACTION * max(abs(e1), abs(e2))
+        M[m + SETTLED_AT] = t
+    M[m + N_LOGGED] += 1.0
+    M[m + SUMSQ_E1] += e1 * e1
+    M[m + SUMSQ_E2] += e2 * e2
+    M[m + E_LAST_1] = e1
+    M[m + E_LAST_2] = e2
+    if max(abs(e1), abs(e2)) > M[m + THRESHOLD]:
+        M[m + UNSETTLED] = 1.0
+    elif M[m + UNSETTLED] != 0.0:
+        M[m + UNSETTLED] = 0.0
+        M[m + SETTLED_AT] = t
+    force = math.sqrt(fx * fx + fy * fy)
+    if force > M[m + PEAK_FORCE]:
+        M[m + PEAK_FORCE] = force
+    M[m + SUMSQ_FORCE] += force * force
+    if penetration > M[m + PEAK_PENETRATION]:
+        M[m + PEAK_PENETRATION] = penetration
+    M[m + THETA_M] = tm1
+    M[m + THETA_M + 1] = tm2
+    M[m + THETA_M + 2] = tm3
+    M[m + THETA_S] = ts1
+    M[m + THETA_S + 1] = ts2
+    M[m + THETA_S + 2] = ts3
+
+
+@kernel
+def accumulate_step(M, m, dt, fhx, fhy, vmx, vmy, fex, fey, vsx, vsy):
+    """A physics step k < n: the energies and the time above the force limit."""
+    M[m + OPERATOR_IN] += dt * (fhx * vmx + fhy * vmy)
+    M[m + TISSUE_OUT] += dt * (fex * vsx + fey * vsy)
+    net = M[m + OPERATOR_IN] - M[m + TISSUE_OUT]
+    if net < M[m + LOWEST_NET]:
+        M[m + LOWEST_NET] = net
+    if math.sqrt(fex * fex + fey * fey) > M[m + FORCE_LIMIT]:
+        M[m + STEPS_ABOVE] += 1.0
+    M[m + PHYSICS_STEPS] += 1.0
+
+
+@kernel
+def accumulate_every_sample(M, m, age_forward, age_backward, in_contact):
+    """Every sampled step 0..n: sample ages (steps) and contact losses."""
+    M[m + AGE_SUM_F] += age_forward
+    if age_forward > M[m + AGE_MAX_F]:
+        M[m + AGE_MAX_F] = age_forward
+    M[m + AGE_SUM_B] += age_backward
+    if age_backward > M[m + AGE_MAX_B]:
+        M[m + AGE_MAX_B] = age_backward
+    M[m + AGE_SAMPLES] += 1.0
+    if M[m + WAS_IN_CONTACT] != 0.0 and in_contact == 0.0:
+        M[m + CONTACT_LOSSES] += 1.0
+    M[m + WAS_IN_CONTACT] = in_contact

@@ -97,9 +97,14 @@ def _apply_arm(spec: mujoco.MjSpec, prefix: str, arm: ArmConfig) -> None:
     spec.site(f"{prefix}tip").pos = [arm.l2, 0.0, 0.0]
 
 
-def build_plant(scenario: Scenario, scene: Path | None = None) -> Plant:
-    """Load the scene, apply the scenario, compile, and resolve ids."""
+def build_plant(scenario: Scenario, scene: Path | None = None, nuserdata: int = 0) -> Plant:
+    """Load the scene, apply the scenario, compile, and resolve ids.
+
+    Args:
+        nuserdata: size of MjData.userdata (the native engine keeps a run there).
+    """
     spec = mujoco.MjSpec.from_file(str(scene or scene_path()))
+    spec.nuserdata = nuserdata
     sim = scenario.simulation
     spec.option.timestep = sim.timestep
     spec.option.integrator = INTEGRATORS[sim.integrator]

@@ -1,15 +1,15 @@
-"""Headless runs: the closed loop stepped to the end, logged to MCAP.
+"""Headless runs: a scenario stepped to its end on its engine, logged to MCAP, summarised.
 
-A run stops early, with :class:`Diverged`, when the state is non-finite,
-MuJoCo raises a warning, or the state leaves these bounds (checked at every
-logged sample):
+Both engines step in chunks and hand back the rows of the sampled steps
+(telesurg.engine); this module logs them, draws the 3D scene, paces a live
+view, shows progress and writes summary.json. A run stops early when it
+diverges (telesurg.engine.checks); its log up to then is a complete MCAP file.
 """
 
 from __future__ import annotations
 
 import contextlib
 import json
-import math
 import sys
 import time
 from collections.abc import Callable, Iterator
@@ -17,23 +17,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import mujoco
-import numpy as np
 
-from telesurg.loop import MAX_TORQUE, ClosedLoop, Diverged, Sample
+from telesurg.engine.checks import MAX_JOINT_ANGLE, MAX_JOINT_SPEED, MAX_THETA_HAT, MAX_TORQUE  # noqa: F401
+from telesurg.engine.rows import Sample, StateEncoder
 from telesurg.mcaplog import FLUSH_INTERVAL, StateLogWriter
-from telesurg.metrics import SETTLING_FRACTION, rms, settling_time
-from telesurg.model import Plant, build_plant, initial_data, warning_names
+from telesurg.model import Plant
 from telesurg.scenario import Scenario
+from telesurg.summary import run_summary
 
-#: Divergence bounds on the logged state (documented in the README).
-MAX_JOINT_ANGLE = 100.0  # rad, |q| of any joint
-MAX_JOINT_SPEED = 1000.0  # rad/s, |q'| of any joint
-MAX_THETA_HAT = 1e6  # |theta_hat| of any component
-
-__doc__ += f"""
-    |q| <= {MAX_JOINT_ANGLE:g} rad, |q'| <= {MAX_JOINT_SPEED:g} rad/s, |theta_hat| <= {MAX_THETA_HAT:g},
-    and |tau| <= {MAX_TORQUE:g} N m at every step.
-"""
+#: Physics steps per chunk: mj_step(m, d, CHUNK) between two drains of the logged rows.
+CHUNK = 2000
 
 
 class LiveViewError(RuntimeError):
@@ -49,34 +42,64 @@ class Interrupted(KeyboardInterrupt):
         self.result = result
 
 
+#: MuJoCo warnings raised while a loop was installed (the run reports them as its divergence).
+MUJOCO_WARNINGS: list[str] = []
+
+
+def _record_warning(message: str) -> None:
+    if len(MUJOCO_WARNINGS) < 100:
+        MUJOCO_WARNINGS.append(message)
+
+
 @contextlib.contextmanager
-def installed(callback: Callable[[mujoco.MjModel, mujoco.MjData], None]) -> Iterator[None]:
-    """Install ``callback`` as the process-global mjcb_control; always uninstall it."""
+def installed(callback) -> Iterator[None]:
+    """Install ``callback`` as the process-global mjcb_control; always uninstall it.
+
+    MuJoCo's warnings are recorded instead of printed meanwhile: a run reports
+    them itself, in its one-line divergence message.
+    """
     if mujoco.get_mjcb_control() is not None:
         raise RuntimeError("an mjcb_control callback is already installed")
+    previous = mujoco.get_mju_user_warning()
     mujoco.set_mjcb_control(callback)
+    mujoco.set_mju_user_warning(_record_warning)
     try:
         yield
     finally:
         mujoco.set_mjcb_control(None)
+        mujoco.set_mju_user_warning(previous)
 
 
-def check_sample(s: Sample) -> str | None:
-    """Why this sample is out of bounds, or None."""
-    q = s.q_master + s.q_slave
-    dq = s.dq_master + s.dq_slave
-    theta = s.theta_hat_master + s.theta_hat_slave
-    # One sum is non-finite if any term is (or if they overflow, which the
-    # bounds below would flag anyway); map(abs) keeps the checks in C.
-    if not math.isfinite(sum(q + dq + theta + s.operator_force + s.tissue_force)):
-        return "non-finite state"
-    if max(map(abs, q)) > MAX_JOINT_ANGLE:
-        return f"|q| > {MAX_JOINT_ANGLE:g} rad"
-    if max(map(abs, dq)) > MAX_JOINT_SPEED:
-        return f"|dq| > {MAX_JOINT_SPEED:g} rad/s"
-    if max(map(abs, theta)) > MAX_THETA_HAT:
-        return f"|theta_hat| > {MAX_THETA_HAT:g}"
-    return None
+def make_run(scenario: Scenario, *, rows: bool = True, plant: Plant | None = None, chunk: int = CHUNK):
+    """The scenario's engine run (telesurg.engine.native.NativeRun or .python.PythonRun)."""
+    if scenario.simulation.engine == "native":
+        from telesurg.engine.native import NativeRun
+
+        capacity = chunk // scenario.sample_every + 2 if rows else 0
+        return NativeRun(scenario, row_capacity=capacity, event_capacity=chunk + 2, plant=plant)
+    from telesurg.engine.python import PythonRun
+
+    return PythonRun(scenario, plant=plant)
+
+
+def callback_of(run):
+    """What to install as mjcb_control for this run."""
+    if run.engine == "native":
+        from telesurg.engine.native import callback
+
+        return callback()
+    return run.loop
+
+
+def encoder_of(run) -> StateEncoder:
+    if run.engine == "native":
+        theta = run.scenario.controller.law == "adaptive"
+        unilateral = run.scenario.tissue.contact == "unilateral"
+    else:
+        loop = run.loop
+        theta = getattr(loop.master, "theta_hat", None) is not None
+        unilateral = loop.unilateral
+    return StateEncoder(theta, unilateral)
 
 
 @dataclass
@@ -84,10 +107,9 @@ class RunResult:
     scenario: Scenario
     steps: int
     wall_seconds: float
-    t: np.ndarray
-    sync_error: np.ndarray  # (n, 2) rad
-    theta_hat_master: np.ndarray  # (3,) at the last logged sample
-    theta_hat_slave: np.ndarray
+    engine: str
+    accumulators: list[float]
+    channel_states: object
     status: str = "ok"  # "ok" | "diverged" | "failed" | "interrupted"
     message: str = ""
     files: dict[str, str] = field(default_factory=dict)
@@ -97,29 +119,9 @@ class RunResult:
         return self.steps * self.scenario.simulation.timestep
 
     def summary(self) -> dict:
-        e = self.sync_error
-        has = e.shape[0] > 0
-        return {
-            "status": self.status,
-            "message": self.message,
-            "steps": self.steps,
-            "sim_time": self.sim_time,
-            "wall_seconds": self.wall_seconds,
-            "real_time_factor": self.sim_time / self.wall_seconds if self.wall_seconds > 0 else None,
-            "sync_error": {
-                "definition": "q_master(t - forward_delay) - q_slave(t), rad, per joint",
-                "rms": rms(e).tolist() if has else None,
-                "final": e[-1].tolist() if has else None,
-                "initial": e[0].tolist() if has else None,
-                "settling_fraction": SETTLING_FRACTION,
-                "settling_time": settling_time(self.t, e) if has else None,
-                "settling_definition": "earliest t after which max_j |e_j(t)| <= "
-                                       "settling_fraction * max_j |e_j(0)| at every logged sample",
-            },
-            "theta_hat": {"master": self.theta_hat_master.tolist(),
-                          "slave": self.theta_hat_slave.tolist()},
-            "files": self.files,
-        }
+        return run_summary(self.scenario, status=self.status, message=self.message, steps=self.steps,
+                           wall_seconds=self.wall_seconds, engine=self.engine, accumulators=self.accumulators,
+                           channel_states=self.channel_states, files=self.files)
 
 
 def _progress(total: int, enabled: bool | None):
@@ -181,18 +183,18 @@ def simulate(
         realtime: pace the run to this many sim seconds per wall second.
         notify: called with one line when the live server is up and when pacing starts.
     """
-    plant = plant or build_plant(scenario)
-    model = plant.model
-    data = initial_data(plant)
-    loop = ClosedLoop.from_scenario(plant, scenario)
+    if live_port is not None and out_dir is None:
+        raise ValueError("a live view needs a log: pass out_dir")
+    logging = out_dir is not None
+    # Paced or live runs step one sample at a time so a viewer sees every sample as it happens.
+    chunk = scenario.sample_every if realtime is not None else CHUNK
+    run = make_run(scenario, rows=logging, plant=plant, chunk=chunk)
     dt = scenario.simulation.timestep
     writer = None
     scene_log = None
     server = None
     files: dict[str, str] = {}
-    if live_port is not None and out_dir is None:
-        raise ValueError("a live view needs a log: pass out_dir")
-    if out_dir is not None:
+    if logging:
         import foxglove
 
         context = foxglove.Context()
@@ -211,7 +213,7 @@ def simulate(
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
         try:
-            writer = StateLogWriter(out / "run.mcap", scenario, plant.mjcf(), context)
+            writer = StateLogWriter(out / "run.mcap", scenario, run.plant.mjcf(), context, encoder_of(run))
         except BaseException:
             if server is not None:
                 server.stop()
@@ -221,18 +223,12 @@ def simulate(
             from telesurg.foxglove_scene import FoxgloveScene
             from telesurg.provenance import scenario_hash
 
-            scene_log = FoxgloveScene(writer.context, plant, scenario,
-                                      getattr(loop.tissue, "contact_changes", None))
-            scene_log.announce(f"run started: {scenario.steps} steps of {dt:g} s, "
+            scene_log = FoxgloveScene(writer.context, run.plant, scenario)
+            scene_log.announce(f"run started: {scenario.steps} steps of {dt:g} s on the {run.engine} engine, "
                                f"scenario sha256 {scenario_hash(scenario)[:12]}")
     n = scenario.steps
-    log_every = scenario.log_every
-    times: list[float] = []
-    errors: list[tuple[float, float]] = []
-    last: Sample | None = None
     status, message = "ok", ""
     bar = _progress(n, progress)
-    warnings = memoryview(data.warning.number)  # live view of MuJoCo's warning counters
     interrupted: KeyboardInterrupt | None = None
     start = time.perf_counter()
     if realtime is not None and notify is not None:
@@ -240,72 +236,61 @@ def simulate(
     pacer = _Pacer(realtime, writer) if realtime is not None else None
     end_t: float | None = None
 
-    def stepped() -> int:
-        """Physics steps integrated (the final sample at t = duration is not a step)."""
-        return min(loop.step_index, n)
-
-    def handle(s: Sample, final: bool = False) -> None:
-        """Check, log and collect one sample; raise Diverged when it is out of bounds."""
-        reason = check_sample(s)
-        if reason is None or reason != "non-finite state":
+    def log(final: bool = False) -> None:
+        rows, events = run.drain()
+        if scene_log is not None:
+            for t, made in events:
+                scene_log.event(t, "contact made" if made else "contact lost")
+        for row in rows:
             if writer is not None:
-                writer.write(s, final=final)
+                writer.write(row, final=final)
             if scene_log is not None and not final:
-                scene_log.write(s)
+                scene_log.write(Sample(row))
             if pacer is not None:
-                pacer.wait(s.t)
-            if final or s.step % log_every == 0:
-                times.append(s.t)
-                errors.append(s.sync_error)
-                nonlocal last
-                last = s
-        if reason is None and any(warnings):
-            reason = "MuJoCo warning " + ", ".join(warning_names(data))
-        if reason is not None:
-            raise Diverged(s.t, reason)
+                pacer.wait(row[1])
+        if writer is not None:
+            writer.flush_if_due()
 
     try:
-        with installed(loop):
-            step = loop.step
-            for _ in range(n):
-                step(model, data)
-                s = loop.sample
-                if s is None:
-                    continue
-                loop.sample = None
-                handle(s)
+        with installed(callback_of(run)):
+            while run.running and run.steps_done < n:
+                before = run.steps_done
+                run.advance(min(chunk, n - before))
+                log()
+                if run.running and run.steps_done == before:
+                    raise RuntimeError(f"the {run.engine} engine made no progress at step {before}")
                 if bar is not None:
-                    bar.update(loop.sample_every)
-            # The state at t = duration, after the last step: logged whatever the rates.
-            handle(loop.sample_final(model, data), final=True)
+                    bar.update(run.steps_done - before)
+            if run.running:
+                run.final_sample()  # the state at t = duration: logged whatever the rates
+                log(final=True)
+        diverged = run.divergence()
+        if diverged is not None:
+            end_t, reason = diverged
+            status, message = "diverged", f"run diverged at t = {end_t:.3f} s: {reason}"
+        else:
             end_t = n * dt
-    except Diverged as exc:
-        status, message, end_t = "diverged", str(exc), exc.t
     except KeyboardInterrupt as exc:
         name = exc.signal_name if isinstance(exc, Interrupted) else "SIGINT"
-        status, message = "interrupted", f"run interrupted by {name} at t = {stepped() * dt:.3f} s"
+        status, message = "interrupted", f"run interrupted by {name} at t = {run.steps_done * dt:.3f} s"
         interrupted = Interrupted(name)
     except Exception as exc:
-        status, message = "failed", f"run failed at t = {stepped() * dt:.3f} s: {exc}"
+        status, message = "failed", f"run failed at t = {run.steps_done * dt:.3f} s: {exc}"
         raise
     finally:
         wall = time.perf_counter() - start
         if bar is not None:
             bar.close()
         if scene_log is not None:
-            _end_event(scene_log, status, message, stepped() * dt if end_t is None else end_t)
+            _end_event(scene_log, status, message, run.steps_done * dt if end_t is None else end_t)
             scene_log.close()
         if server is not None:
             server.stop()
         if writer is not None:
             writer.close()
-        result = RunResult(
-            scenario, stepped(), wall, np.asarray(times),
-            np.asarray(errors, dtype=float).reshape(-1, 2),
-            np.asarray(last.theta_hat_master if last else scenario.controller.theta_hat0),
-            np.asarray(last.theta_hat_slave if last else scenario.controller.theta_hat0),
-            status, message, files)
-        if out_dir is not None:
+        result = RunResult(scenario, run.steps_done, wall, run.engine, run.accumulators().tolist(),
+                           run.channel_states(), status, message, files)
+        if logging:
             Path(files["summary"]).write_text(json.dumps(result.summary(), indent=2) + "\n")
     if interrupted is not None:
         interrupted.result = result

@@ -5,6 +5,14 @@ from telesurg.model import build_plant
 from telesurg.scenario import Scenario, load_scenario
 
 
+@pytest.fixture(scope="session", autouse=True)
+def native_engine_compiled():
+    """Compile (or load) the native callback once, so child processes and timed tests find it cached."""
+    from telesurg.engine.native import callback
+
+    callback()
+
+
 @pytest.fixture(autouse=True)
 def no_control_callback_leaks():
     """mjcb_control is process-global: every test must leave it uninstalled."""

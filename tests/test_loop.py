@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from telesurg.dynamics import regressor, theta_from_masses, tip_jacobian
-from telesurg.loop import ClosedLoop
+from telesurg.engine.python import ClosedLoop
 from telesurg.mcaplog import read_state_log
 from telesurg.model import build_plant, initial_data
 from telesurg.runner import installed, simulate
@@ -40,7 +40,7 @@ def test_installed_refuses_to_replace_another_callback():
 
 def test_step_without_the_callback_installed_is_an_error(paper):
     plant = build_plant(paper)
-    loop = ClosedLoop.from_scenario(plant, paper)
+    loop = ClosedLoop(plant, paper)
     with pytest.raises(RuntimeError, match="installed"):
         loop.step(plant.model, initial_data(plant))
 
@@ -51,7 +51,7 @@ def test_state_advances_once_per_step_and_outputs_are_held(integrator, calls_per
     scenario = short(f'simulation.integrator="{integrator}"')
     plant = build_plant(scenario)
     data = initial_data(plant)
-    loop = ClosedLoop.from_scenario(plant, scenario)
+    loop = ClosedLoop(plant, scenario)
     seen = []
 
     def recording(m, d):
@@ -164,7 +164,7 @@ def test_controller_believes_the_paper_theta_while_the_plant_differs(odd_arms):
     assert m.body_mass[plant.slave.tip_body] == pytest.approx(arm.m2)
     np.testing.assert_allclose(theta_from_masses(arm.m1, arm.m2, arm.l1, arm.l2),
                                [1.3 * 0.35**2, 1.3 * 0.55 * 0.35, (2.9 + 1.3) * 0.55**2])
-    loop = ClosedLoop.from_scenario(plant, odd_arms)
+    loop = ClosedLoop(plant, odd_arms)
     assert loop.slave.theta_hat == tuple(odd_arms.controller.theta_hat0)
 
 

@@ -36,10 +36,11 @@ def check_against_schema(value, schema):
     kind = schema["type"]
     if kind == "object":
         assert isinstance(value, dict)
-        assert set(value) == set(schema["properties"])
+        assert set(value) <= set(schema["properties"])  # nothing undocumented
         assert set(schema["required"]) <= set(value)
         for key, sub in schema["properties"].items():
-            check_against_schema(value[key], sub)
+            if key in value:
+                check_against_schema(value[key], sub)
     elif kind == "array":
         assert isinstance(value, list) and schema["minItems"] <= len(value) <= schema["maxItems"]
         for item in value:

@@ -17,9 +17,10 @@ def paper_run(tmp_path_factory):
 
 
 def test_paper_sync_error_falls_below_one_percent_and_stays(paper_run):
-    result, _ = paper_run
+    result, out = paper_run
     assert result.status == "ok"
-    e, t = np.abs(result.sync_error), result.t
+    log = read_state_log(out)
+    e, t = np.abs(log["sync_error"]), log.t
     initial = e[0]
     np.testing.assert_allclose(initial, [0.5, 0.3])  # q_m(0) - q_s(0), held over the delay
     last = t >= t[-1] - 5.0
@@ -63,9 +64,9 @@ def test_trajectories_stay_bounded_for_constant_delays(tmp_path, forward, backwa
     q = np.abs(np.concatenate([log["master.q"], log["slave.q"]], axis=1))
     dq = np.abs(np.concatenate([log["master.dq"], log["slave.dq"]], axis=1))
     assert q.max() < 1.0 and dq.max() < 20.0
-    e = np.abs(result.sync_error)
-    assert e.max() <= np.abs(result.sync_error[0]).max()
-    assert np.all(e[result.t >= 25.0] < 0.05 * np.abs(result.sync_error[0]))
+    e = np.abs(log["sync_error"])
+    assert e.max() <= e[0].max()
+    assert np.all(e[log.t >= 25.0] < 0.05 * e[0])
 
 
 def test_same_scenario_twice_gives_bit_identical_logs(tmp_path):
@@ -102,9 +103,11 @@ def test_divergence_stops_the_run_and_keeps_a_readable_log(tmp_path):
 @pytest.mark.parametrize("integrator", ["euler", "rk4", "implicit", "implicitfast"])
 def test_paper_scenario_runs_under_every_integrator(integrator):
     scenario = load_scenario(None, [f'simulation.integrator="{integrator}"'])
-    result = simulate(scenario, None, progress=False)
-    assert result.status == "ok"
-    assert np.all(np.abs(result.sync_error[-500:]) < 0.01 * np.abs(result.sync_error[0]))
+    summary = simulate(scenario, None, progress=False).summary()
+    assert summary["status"] == "ok"
+    e = summary["sync_error"]
+    # Settled to 1% of e(0) by 15 s (8.35 s under euler), hence for the last 500 samples too.
+    assert e["settling_time"] is not None and e["settling_time"] < 15.0
 
 
 def test_unilateral_contact_presses_only_while_in_contact(tmp_path):
@@ -126,9 +129,10 @@ def test_log_topic_is_the_documented_one():
 def test_coarse_timesteps_do_not_trip_on_the_drawn_tissue(integrator):
     """At dt = 10 ms the loop still converges; the tissue body's servo must not diverge first."""
     scenario = load_scenario(None, ["simulation.timestep=0.01", f'simulation.integrator="{integrator}"'])
-    result = simulate(scenario, None, progress=False)
-    assert result.status == "ok", result.message
-    assert np.all(np.abs(result.sync_error[-1]) < 0.01 * np.abs(result.sync_error[0]))
+    summary = simulate(scenario, None, progress=False).summary()
+    assert summary["status"] == "ok", summary["message"]
+    e = summary["sync_error"]
+    assert np.all(np.abs(e["final"]) < 0.01 * np.abs(e["initial"]))
 
 
 def test_issue_level_keys_alone_never_trip_on_derived_rates():

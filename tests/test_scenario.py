@@ -45,7 +45,7 @@ def test_round_trip_through_toml(tmp_path):
 
 BAD = [
     (["nosuch.key=1"], "[nosuch]: unknown section"),
-    (["channel.delay=1"], "channel.delay: unknown key; allowed keys are forward_delay, backward_delay"),
+    (["channel.delay=1"], "channel.delay: unknown key; allowed keys are model, preset, forward_delay, backward_delay"),
     (["channel.forward_delay=-0.1"], "channel.forward_delay = -0.1: must be a finite number >= 0 and <= 1"),
     (["channel.forward_delay=1e306"], "channel.forward_delay = 1e+306: must be a finite number >= 0 and"),
     (["simulation.duration=1e-10"], "simulation.duration = 1e-10: must be at least one timestep"),
@@ -64,7 +64,7 @@ BAD = [
     (["tissue.contact=glued"], "tissue.contact = 'glued': allowed values are 'attached', 'unilateral'"),
     (["master.q0=[1, 2, 3]"], "master.q0 = [1, 2, 3]: expected a list of 2 finite numbers (rad)"),
     (["controller.theta_hat0=[1, 2]"], "controller.theta_hat0 = [1, 2]: expected a list of 3"),
-    (["slave.m1=-1"], "slave.m1 = -1: must be a finite number > 0 kg"),
+    (["slave.m1=-1"], "slave.m1 = -1: must be a finite number > 0 and <= 10000 kg"),
     (["operator.intent_direction=[1, inf]"], "operator.intent_direction"),
     (["justtext"], "expected section.key=value"),
     (["channel=3"], "expected section.key=value"),
@@ -104,7 +104,10 @@ def test_reference_covers_every_key():
     rows = reference_rows()
     keys = {f"{r[0]}.{r[1]}" for r in rows}
     assert "controller.lambda" in keys and "tissue.surface_offset" in keys
-    assert len(rows) == len(keys) == 40
+    assert len(rows) == len(keys)  # no key listed twice
+    for key in ("controller.pd.stiffness", "channel.preset", "tissue.fractional.order", "operator.waypoints",
+                "simulation.engine", "metrics.force_limit"):
+        assert key in keys
 
 
 @pytest.mark.parametrize("args", [

@@ -1,0 +1,219 @@
+"""Typed, frozen configuration: declare a field once with its unit and bounds, validate at the edge.
+
+Every config is a frozen dataclass whose fields are made with :func:`spec`.
+:func:`build` turns TOML-shaped data into one, checking each value against
+its field's type and bounds, and raises :class:`ConfigError` with one line
+that names the key and what is allowed. Supported field types: float, int,
+bool, str, ``Literal[...]``, fixed-length float vectors (``tuple[float, float]``),
+variable-length float vectors (``tuple[float, ...]``), lists of fixed-length
+rows (``tuple[tuple[float, float, float], ...]``), ``float | None`` (None: a
+derived default), nested config dataclasses (TOML sub-tables) and free-form
+parameter tables (``Mapping[str, Any]``, for a user's own component).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import types
+import typing
+from collections.abc import Callable, Mapping
+from dataclasses import field
+from typing import Any, Literal, get_args, get_origin, get_type_hints
+
+#: Values longer than this are shortened in error messages.
+MAX_SHOWN = 80
+
+
+class ConfigError(ValueError):
+    """Bad input: the message names the key and what is allowed."""
+
+
+def shown(value: Any) -> str:
+    """repr(value), shortened to MAX_SHOWN characters for a one-line message."""
+    text = repr(value)
+    if len(text) > MAX_SHOWN:
+        text = f"{text[:MAX_SHOWN - 20]}...({len(text)} characters)"
+    return text
+
+
+def spec(default: Any, unit: str = "", *, gt: float | None = None, ge: float | None = None,
+         le: float | None = None, lt: float | None = None, length: int | None = None, doc: str = "",
+         check: Callable[[str, Any], None] | None = None, min_length: int = 0,
+         nan_ok: bool = False) -> Any:
+    """A config field with its unit, bounds and (for vectors) length.
+
+    Args:
+        check: an extra validator, called with (key, coerced value); it raises ConfigError.
+        min_length: for variable-length vectors and row lists, the fewest entries allowed.
+        nan_ok: a vector's entries may also be NaN (written ``nan`` in TOML).
+    """
+    meta = {"unit": unit, "gt": gt, "ge": ge, "le": le, "lt": lt, "length": length, "doc": doc,
+            "check": check, "min_length": min_length, "nan_ok": nan_ok}
+    if isinstance(default, (dict, list)) or dataclasses.is_dataclass(default):
+        return field(default_factory=lambda: default, metadata=meta)
+    return field(default=default, metadata=meta)
+
+
+def toml_key(name: str) -> str:
+    """The TOML spelling of a field name (``lambda_`` is ``lambda``)."""
+    return name.rstrip("_")
+
+
+def plain(value: Any) -> Any:
+    """A config value as JSON/TOML data (tuples become lists, configs become tables)."""
+    if dataclasses.is_dataclass(value):
+        return to_dict(value)
+    if isinstance(value, tuple):
+        return [plain(v) for v in value]
+    if isinstance(value, Mapping):
+        return {k: plain(v) for k, v in value.items()}
+    return value
+
+
+def to_dict(config: Any) -> dict[str, Any]:
+    """A config as TOML-shaped data; None values (derived defaults) are left out."""
+    out = {}
+    for f in dataclasses.fields(config):
+        value = getattr(config, f.name)
+        if value is not None:
+            out[toml_key(f.name)] = plain(value)
+    return out
+
+
+def describe_bounds(meta: Mapping[str, Any]) -> str:
+    parts = []
+    for key, op in (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<=")):
+        if meta.get(key) is not None:
+            parts.append(f"{op} {meta[key]:g}")
+    unit = f" {meta['unit']}" if meta.get("unit") else ""
+    return "a finite number" + (" " + " and ".join(parts) if parts else "") + unit
+
+
+def _number(key: str, value: Any, meta: Mapping[str, Any], what: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"{key}: expected {what}, got {shown(value)}")
+    v = float(value)
+    if v != v and meta.get("nan_ok"):
+        return v
+    ok = math.isfinite(v)
+    ok = ok and (meta.get("gt") is None or v > meta["gt"])
+    ok = ok and (meta.get("ge") is None or v >= meta["ge"])
+    ok = ok and (meta.get("lt") is None or v < meta["lt"])
+    ok = ok and (meta.get("le") is None or v <= meta["le"])
+    if not ok:
+        raise ConfigError(f"{key} = {shown(value)}: must be {what}")
+    return v
+
+
+_UNBOUNDED = {"gt": None, "ge": None, "le": None, "lt": None}
+
+
+def _is_optional(hint: Any) -> Any:
+    """T for ``T | None``, else None."""
+    if get_origin(hint) in (typing.Union, types.UnionType):
+        args = [a for a in get_args(hint) if a is not type(None)]
+        if len(args) == 1 and len(get_args(hint)) == 2:
+            return args[0]
+    return None
+
+
+def coerce(key: str, value: Any, hint: Any, meta: Mapping[str, Any], default: Any = None) -> Any:
+    """Check one TOML value against its field's type and bounds; return the typed value."""
+    inner = _is_optional(hint)
+    if inner is not None:
+        return coerce(key, value, inner, meta, default)
+    origin = get_origin(hint)
+    if origin is Literal:
+        allowed = get_args(hint)
+        if value not in allowed:
+            raise ConfigError(f"{key} = {shown(value)}: allowed values are {', '.join(map(repr, allowed))}")
+        return value
+    if hint is float:
+        return _number(key, value, meta, describe_bounds(meta))
+    if hint is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{key}: expected an integer, got {shown(value)}")
+        _number(key, value, meta, describe_bounds(meta).replace("a finite number", "an integer"))
+        return value
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{key}: expected true or false, got {shown(value)}")
+        return value
+    if hint is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{key}: expected a string, got {shown(value)}")
+        return value
+    if origin is tuple:
+        args = get_args(hint)
+        unit = f" ({meta['unit']})" if meta.get("unit") else ""
+        if len(args) == 2 and args[1] is Ellipsis:
+            row = args[0]
+            if get_origin(row) is tuple:  # a list of fixed-length rows
+                n = len(get_args(row))
+                what = f"a list of [{', '.join(['number'] * n)}] rows{unit}"
+                if not isinstance(value, (list, tuple)) or len(value) < meta.get("min_length", 0):
+                    raise ConfigError(f"{key} = {shown(value)}: expected {what}"
+                                      + (f", at least {meta['min_length']}" if meta.get("min_length") else ""))
+                rows = []
+                for i, r in enumerate(value):
+                    if not isinstance(r, (list, tuple)) or len(r) != n:
+                        raise ConfigError(f"{key}[{i}] = {shown(r)}: expected {n} numbers")
+                    rows.append(tuple(_number(f"{key}[{i}]", v, _UNBOUNDED, "a finite number") for v in r))
+                return tuple(rows)
+            what = f"a list of finite numbers{unit}"
+            if not isinstance(value, (list, tuple)) or len(value) < meta.get("min_length", 0):
+                raise ConfigError(f"{key} = {shown(value)}: expected {what}"
+                                  + (f" with at least {meta['min_length']}" if meta.get("min_length") else ""))
+            return tuple(_number(key, v, meta, describe_bounds(meta)) for v in value)
+        n = meta["length"]
+        what = f"a list of {n} finite numbers{unit}"
+        if not isinstance(value, (list, tuple)) or len(value) != n:
+            raise ConfigError(f"{key} = {shown(value)}: expected {what}")
+        return tuple(_number(key, v, {**meta, **_UNBOUNDED}, what) for v in value)
+    if origin in (Mapping, dict) or hint in (dict, Mapping):
+        if not isinstance(value, Mapping):
+            raise ConfigError(f"[{key}]: expected a table of parameters, got {shown(value)}")
+        return dict(value)
+    if isinstance(hint, type) and dataclasses.is_dataclass(hint):
+        return build(hint, value, key, base=default)
+    raise TypeError(f"unsupported config type {hint!r} for {key}")  # a bug, not bad input
+
+
+def build(cls: type, values: Any, prefix: str, base: Any = None) -> Any:
+    """A ``cls`` config from TOML-shaped ``values`` over ``base`` (default: cls()); validated."""
+    base = cls() if base is None else base
+    if not isinstance(values, Mapping):
+        raise ConfigError(f"[{prefix}]: expected a table of keys, got {shown(values)}")
+    hints = get_type_hints(cls)
+    by_key = {toml_key(f.name): f for f in dataclasses.fields(cls)}
+    changes = {}
+    for key, value in values.items():
+        f = by_key.get(key)
+        if f is None:
+            raise ConfigError(f"{prefix}.{key}: unknown key; allowed keys are {', '.join(by_key)}")
+        name = f"{prefix}.{key}"
+        typed = coerce(name, value, hints[f.name], f.metadata, getattr(base, f.name))
+        if f.metadata.get("check") is not None:
+            f.metadata["check"](name, typed)
+        changes[f.name] = typed
+    return dataclasses.replace(base, **changes)
+
+
+def reference_rows(config: Any, prefix: str) -> list[tuple[str, str, str, str]]:
+    """(key, default, unit, meaning) for every key of a config, sub-tables included."""
+    rows = []
+    hints = get_type_hints(type(config))
+    for f in dataclasses.fields(config):
+        value = getattr(config, f.name)
+        key = f"{prefix}.{toml_key(f.name)}"
+        if dataclasses.is_dataclass(value):
+            rows += reference_rows(value, key)
+            continue
+        doc = f.metadata.get("doc", "")
+        if get_origin(hints[f.name]) is Literal:
+            doc += ": " + ", ".join(f'"{a}"' for a in get_args(hints[f.name]))
+        default = "derived" if value is None else json.dumps(plain(value))
+        rows.append((key, default, f.metadata.get("unit", ""), doc))
+    return rows

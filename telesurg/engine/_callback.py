@@ -1,0 +1,49 @@
+"""The native mjcb_control: a numba @cfunc that MuJoCo calls with its raw mjModel* and mjData*.
+
+Imported only through telesurg.engine.native.callback(), which points numba's
+cache at a folder keyed by the MuJoCo, numba and telesurg versions and the
+kernels' sources (a cached function keeps the struct offsets it was compiled
+with). Everything it reads is located through telesurg.engine.mjdata.
+"""
+
+from numba import carray, cfunc, types
+
+from telesurg.engine.layout import H_NBODY, H_NQ, H_NU, H_SIZE, HEADER, MAGIC
+from telesurg.engine.mjdata import (
+    D_CTRL,
+    D_QPOS,
+    D_QVEL,
+    D_TIME,
+    D_USERDATA,
+    D_WARNING,
+    D_XFRC,
+    D_XPOS,
+    D_XQUAT,
+    M_NUSERDATA,
+    NWARNING,
+    WARNING_NUMBER,
+    WARNING_SIZE,
+    load_f64,
+    load_f64_pointer,
+    load_i32,
+    load_i64,
+)
+from telesurg.engine.step import control_call
+
+
+@cfunc(types.void(types.voidptr, types.voidptr), cache=True, error_model="numpy")
+def control(m, d):
+    size = load_i64(m, M_NUSERDATA)
+    if size < HEADER:
+        return  # not a telesurg model: leave it alone
+    U = carray(load_f64_pointer(d, D_USERDATA), size)
+    if U[0] != MAGIC or U[H_SIZE] != size:
+        return
+    nq, nbody = int(U[H_NQ]), int(U[H_NBODY])
+    warnings = 0
+    for i in range(NWARNING):
+        warnings += load_i32(d, D_WARNING + i * WARNING_SIZE + WARNING_NUMBER)
+    control_call(U, load_f64(d, D_TIME), carray(load_f64_pointer(d, D_QPOS), nq),
+                 carray(load_f64_pointer(d, D_QVEL), nq), carray(load_f64_pointer(d, D_CTRL), int(U[H_NU])),
+                 carray(load_f64_pointer(d, D_XFRC), 6 * nbody), carray(load_f64_pointer(d, D_XPOS), 3 * nbody),
+                 carray(load_f64_pointer(d, D_XQUAT), 4 * nbody), warnings)

@@ -1,0 +1,151 @@
+"""One direction of the network, packet by packet (MODELS.md section 2), in kernel form.
+
+Each step k, in this order (the loop's, both engines):
+
+1. :func:`receive` -- the packets that became playable at k (arrival step
+   s + D_s <= k and, with a playout buffer, s <= k - N_p) are offered; the
+   receiver keeps the one with the largest send step s if it is newer than
+   what it holds ("keep latest");
+2. the laws compute their messages from what is held;
+3. :func:`send` -- if k is a multiple of the send period P, packet k leaves
+   with the sender's payload. Its delay is D_k = max(D_min, round((T(t_k) +
+   J_k) / dt)) steps, T(t) = base + A sin(2 pi f t), J_k the packet's drawn
+   jitter (or its traced delay, with base and A zero), D_min = 1 for wave
+   variables, else 0; a drawn NaN is a lost packet. A packet playable at k
+   itself (zero delay, no playout) is held at once;
+
+The held sample's age k - s is accounted by the loop (telesurg.metrics).
+Before anything is held the receiver holds the t = 0 payload (wave: the zero
+wave), with send step 0 for its age.
+
+Packets are bucketed by the step they become playable at, so each step costs
+O(1) whatever the jitter: ``BUCKET_MAX[e mod R]`` keeps the newest packet
+playable at e, ``BUCKET_COUNT`` how many. R exceeds the largest delay (in
+steps, playout included), so a bucket is always emptied before it is reused;
+payloads wait in a ring of CAPACITY packets for the same reason.
+"""
+
+from __future__ import annotations
+
+import math
+
+from telesurg.kernel import kernel
+
+#: Doubles per payload: the message (4), the sender's q (2) and tip (2).
+WIDTH = 8
+
+# Parameters
+(DRAWN, BASE, AMPLITUDE, FREQUENCY, DT, PERIOD, PLAYOUT, MIN_STEPS, LAST_STEP, BUCKETS, CAPACITY,
+ DRAWS, NDRAWS) = range(13)
+PARAMS = 13
+
+# State
+(HELD_STEP, SENT, LOST, ARRIVED, HELD_COUNT) = range(5)
+HELD = 5  # WIDTH doubles: the held payload
+COUNTERS = HELD + WIDTH
+
+
+def state_size(buckets: int, capacity: int) -> int:
+    return COUNTERS + 2 * buckets + capacity * WIDTH
+
+
+def initial_state(buckets: int, capacity: int) -> list[float]:
+    state = [0.0] * state_size(buckets, capacity)
+    state[HELD_STEP] = -1.0
+    for i in range(buckets):
+        state[COUNTERS + i] = -1.0  # BUCKET_MAX: empty
+    return state
+
+
+@kernel
+def receive(P, p, S, s, k):
+    """Offer the packets that became playable at step k; keep the newest."""
+    buckets = int(P[p + BUCKETS])
+    slot = k % buckets
+    newest = S[s + COUNTERS + slot]
+    if newest >= 0.0:
+        if newest > S[s + HELD_STEP]:
+            hold(P, p, S, s, newest)
+        S[s + COUNTERS + slot] = -1.0
+        S[s + COUNTERS + buckets + slot] = 0.0
+
+
+@kernel
+def hold(P, p, S, s, send_step):
+    """Hold packet send_step: copy its payload out of the ring."""
+    capacity = int(P[p + CAPACITY])
+    packet = int(send_step) // int(P[p + PERIOD])
+    ring = s + COUNTERS + 2 * int(P[p + BUCKETS]) + (packet % capacity) * WIDTH
+    for i in range(WIDTH):
+        S[s + HELD + i] = S[ring + i]
+    S[s + HELD_STEP] = send_step
+    S[s + HELD_COUNT] += 1.0
+
+
+@kernel
+def packet_delay(P, p, D, d, k):
+    """D_k in steps for the packet sent at step k, or -1 if it is lost."""
+    dt = P[p + DT]
+    t = k * dt
+    delay = P[p + BASE] + P[p + AMPLITUDE] * math.sin(2.0 * math.pi * P[p + FREQUENCY] * t)
+    if P[p + DRAWN] != 0.0:
+        packet = k // int(P[p + PERIOD])
+        if packet >= int(P[p + NDRAWS]):
+            packet = packet % int(P[p + NDRAWS])  # traces are cycled
+        jitter = float(D[d + int(P[p + DRAWS]) + packet])
+        if jitter != jitter:  # NaN: lost
+            return -1
+        delay = delay + jitter
+    steps = round(delay / dt)
+    low = int(P[p + MIN_STEPS])
+    return steps if steps > low else low
+
+
+@kernel
+def send(P, p, D, d, S, s, k, m0, m1, m2, m3, q1, q2, x, y):
+    """Send packet k if k is a send step; hold it at once if it is playable now."""
+    if k % int(P[p + PERIOD]) != 0:
+        return
+    S[s + SENT] += 1.0
+    steps = packet_delay(P, p, D, d, k)
+    if steps < 0:
+        S[s + LOST] += 1.0
+        return
+    last = int(P[p + LAST_STEP])
+    if k + steps <= last:
+        S[s + ARRIVED] += 1.0
+    playout = int(P[p + PLAYOUT])
+    playable = k + (steps if steps > playout else playout)
+    if playable > last:
+        return  # never playable within the run
+    buckets = int(P[p + BUCKETS])
+    capacity = int(P[p + CAPACITY])
+    ring = s + COUNTERS + 2 * buckets + ((k // int(P[p + PERIOD])) % capacity) * WIDTH
+    S[ring] = m0
+    S[ring + 1] = m1
+    S[ring + 2] = m2
+    S[ring + 3] = m3
+    S[ring + 4] = q1
+    S[ring + 5] = q2
+    S[ring + 6] = x
+    S[ring + 7] = y
+    if playable == k:
+        hold(P, p, S, s, float(k))
+        return
+    slot = playable % buckets
+    if float(k) > S[s + COUNTERS + slot]:
+        S[s + COUNTERS + slot] = float(k)
+    S[s + COUNTERS + buckets + slot] += 1.0
+
+
+@kernel
+def hold_initial(S, s, m0, m1, m2, m3, q1, q2, x, y):
+    """Before anything is held: the t = 0 payload (the law passes the zero wave as m)."""
+    S[s + HELD] = m0
+    S[s + HELD + 1] = m1
+    S[s + HELD + 2] = m2
+    S[s + HELD + 3] = m3
+    S[s + HELD + 4] = q1
+    S[s + HELD + 5] = q2
+    S[s + HELD + 6] = x
+    S[s + HELD + 7] = y

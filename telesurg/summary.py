@@ -1,0 +1,91 @@
+"""summary.json: what a run reports (README "summary.json"; MODELS.md section 6), from its accumulators.
+
+A pure function of the scenario and the numbers the engine accumulated as it
+ran (telesurg.metrics accumulators and the channels' counters), so memory
+stays flat whatever the duration, and both engines report the same bits.
+"""
+
+from __future__ import annotations
+
+import math
+
+from telesurg import metrics as M
+from telesurg.control import LAWS
+from telesurg.network.plan import network_summary
+from telesurg.tissue import kelvin_boltzmann
+
+SYNC_DEFINITION = ("q_master(s) - q_slave(t), rad, per joint; s the send step of the master sample the slave "
+                   "holds (q_master(t - forward_delay) for a constant delay)")
+SETTLING_DEFINITION = ("earliest logged t after which max_j |e_j(t)| <= settling_fraction * max_j |e_j(0)| "
+                       "at every logged sample")
+
+
+def _or_none(value: float) -> float | None:
+    return value if math.isfinite(value) else None
+
+
+def run_summary(scenario, *, status: str, message: str, steps: int, wall_seconds: float, engine: str,
+                accumulators, channel_states, files: dict) -> dict:
+    a = [float(v) for v in accumulators]
+    dt = scenario.simulation.timestep
+    sim_time = steps * dt
+    n = a[M.N_LOGGED]
+    has = n > 0
+    e = {
+        "definition": SYNC_DEFINITION,
+        "rms": [math.sqrt(a[M.SUMSQ_E1] / n), math.sqrt(a[M.SUMSQ_E2] / n)] if has else None,
+        "final": [a[M.E_LAST_1], a[M.E_LAST_2]] if has else None,
+        "initial": [a[M.E0_1], a[M.E0_2]] if has else None,
+        "settling_fraction": M.SETTLING_FRACTION,
+        "settling_time": (None if a[M.UNSETTLED] else a[M.SETTLED_AT]) if has else None,
+        "settling_definition": SETTLING_DEFINITION,
+    }
+    law = scenario.controller.law
+    adaptive = law == "adaptive"
+    t = scenario.tissue
+    unilateral = t.contact == "unilateral"
+    tissue = {
+        "peak_force": a[M.PEAK_FORCE] if has else None,
+        "rms_force": math.sqrt(a[M.SUMSQ_FORCE] / n) if has else None,
+        "force_limit": scenario.metrics.force_limit,
+        "time_above_limit": a[M.STEPS_ABOVE] * dt,
+        "peak_penetration": a[M.PEAK_PENETRATION] if unilateral and has else None,
+        "contact_losses": int(a[M.CONTACT_LOSSES]) if unilateral else 0,
+        "passive": kelvin_boltzmann.passive(t) if t.model == "kelvin_boltzmann" else None,
+    }
+    energy = {"operator_in": a[M.OPERATOR_IN], "tissue_out": a[M.TISSUE_OUT],
+              "lowest_net_input": a[M.LOWEST_NET]}
+    samples = int(a[M.AGE_SAMPLES])
+    network = {}
+    for i, direction in enumerate(("forward", "backward")):
+        age_sum, age_max = (a[M.AGE_SUM_F], a[M.AGE_MAX_F]) if i == 0 else (a[M.AGE_SUM_B], a[M.AGE_MAX_B])
+        if channel_states is not None:
+            counters = network_summary(channel_states[i], dt, samples)
+        else:
+            counters = {"sent": None, "lost": None, "stale": None}
+        counters["mean_age"] = age_sum * dt / samples if samples else None
+        counters["max_age"] = age_max * dt
+        network[direction] = counters
+    margin = None
+    if law in LAWS:
+        module = LAWS[law]
+        config = getattr(scenario.controller, law) if module.Config is not None else scenario.controller
+        margin = module.margin(config, network, scenario)
+        margin = None if margin is None else _or_none(margin)
+    return {
+        "status": status,
+        "message": message,
+        "engine": engine,
+        "steps": steps,
+        "sim_time": sim_time,
+        "wall_seconds": wall_seconds,
+        "real_time_factor": sim_time / wall_seconds if wall_seconds > 0 else None,
+        "sync_error": e,
+        "theta_hat": {"master": a[M.THETA_M:M.THETA_M + 3], "slave": a[M.THETA_S:M.THETA_S + 3]}
+        if adaptive and has else None,
+        "tissue": tissue,
+        "energy": energy,
+        "network": network,
+        "controller": {"law": law, "margin": margin},
+        "files": files,
+    }
