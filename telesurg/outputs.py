@@ -1,0 +1,286 @@
+"""What every command does with its outputs, in one place.
+
+- Validate an output path before any work starts (:func:`check_output_dir`,
+  :func:`check_output_file`), raising :class:`OutputError` with one line; the
+  CLI exits 2 on it. Checking creates nothing; :func:`make_output_dir` then
+  creates the directory.
+- Never leave a half-written file under its final name: :func:`atomic_path`
+  hands out ``NAME.partial`` in the same directory, renames it onto NAME
+  (``os.replace``) when the block succeeds and removes it when the block
+  raises, a KeyboardInterrupt included.
+- Remove stale artefacts an earlier command left in an output directory
+  (:func:`remove_stale`): only names telesurg itself writes, never other files.
+- Stop on SIGINT or SIGTERM by raising once (:func:`signals_raise`), so that
+  ``finally`` blocks clean up; later signals are ignored while they do.
+- Keep messages to one short line (:func:`short`, :func:`one_line`).
+
+This module imports neither mujoco nor OpenGL: ``render`` uses it before the
+GL backend is chosen.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import os
+import shutil
+import signal
+import tempfile
+from collections.abc import Callable, Iterable, Iterator
+from pathlib import Path
+
+PARTIAL_SUFFIX = ".partial"  # NAME.partial: a file being written, renamed onto NAME when complete
+#: Artefacts derived from a run's log that a new run into the same directory makes stale.
+RUN_DERIVED = ("video.mp4", "report", "run.recovered.mcap")
+MESSAGE_LIMIT = 1000  # characters: the longest one-line message printed
+VALUE_LIMIT = 80  # characters of a value quoted in a message
+
+
+class OutputError(ValueError):
+    """An output path that cannot be used; the message names the option and why (one line)."""
+
+
+def _reason(exc: OSError) -> str:
+    return exc.strerror or type(exc).__name__
+
+
+def _nearest_existing(path: Path) -> Path:
+    """path itself, or its closest ancestor that exists (as seen by lstat: a dangling link counts)."""
+    p = path.absolute()
+    while not os.path.lexists(p) and p != p.parent:
+        p = p.parent
+    return p
+
+
+def _probe_writable(directory: Path, option: str, shown: Path) -> None:
+    """Create and remove a temporary file in directory: the only check that holds for root and /proc."""
+    try:
+        fd, name = tempfile.mkstemp(prefix=".telesurg-probe-", dir=directory)
+    except OSError as exc:
+        raise OutputError(f"{option} {shown}: cannot write in {directory} ({_reason(exc)})") from None
+    os.close(fd)
+    os.unlink(name)
+
+
+def check_output_dir(path: str | Path, option: str = "--out") -> Path:
+    """The directory ``path``, if it is one or can be created and written; else OutputError.
+
+    Creates nothing (a probe file is made and removed in the nearest existing
+    directory on the way).
+    """
+    p = Path(path)
+    try:
+        existing = _nearest_existing(p)
+        if existing == p.absolute():
+            if not p.is_dir():
+                raise OutputError(f"{option} {p}: exists and is not a directory")
+            _probe_writable(p, option, p)
+            return p
+        if not existing.is_dir():
+            raise OutputError(f"{option} {p}: cannot create it, {existing} is not a directory")
+        _probe_writable(existing, option, p)
+    except OSError as exc:  # ELOOP, ENAMETOOLONG, EACCES while looking
+        raise OutputError(f"{option} {p}: cannot use it ({_reason(exc)})") from None
+    return p
+
+
+def make_output_dir(path: str | Path, option: str = "--out") -> Path:
+    """Create the directory ``path`` (and its parents) after :func:`check_output_dir`."""
+    p = check_output_dir(path, option)
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(f"{option} {p}: cannot create it ({_reason(exc)})") from None
+    return p
+
+
+def check_output_file(path: str | Path, option: str = "--out", suffixes: Iterable[str] = ()) -> Path:
+    """A file path that can be written: not a directory, a suffix in ``suffixes`` (any if empty),
+    its directory existing or creatable and writable. Creates nothing."""
+    p = Path(path)
+    allowed = tuple(s.lower() for s in suffixes)
+    if p.name in ("", ".", "..") or p.is_dir():
+        example = p / (f"video{allowed[0]}" if allowed else "file")
+        raise OutputError(f"{option} {p}: is a directory; give a file name, e.g. {example}")
+    if allowed and p.suffix.lower() not in allowed:
+        raise OutputError(f"{option} {short_text(str(p))}: must end in {' or '.join(allowed)}"
+                          + (f", not {short_text(p.suffix)}" if p.suffix else ""))
+    try:
+        if os.path.lexists(p) and not p.is_file():
+            raise OutputError(f"{option} {p}: exists and is not a regular file")
+    except OSError as exc:
+        raise OutputError(f"{option} {p}: cannot use it ({_reason(exc)})") from None
+    parent = p.parent
+    try:
+        check_output_dir(parent, option)
+    except OutputError:
+        raise OutputError(f"{option} {p}: cannot write there (its directory {parent} cannot be "
+                          "created or written)") from None
+    return p
+
+
+def partial_path(path: str | Path) -> Path:
+    p = Path(path)
+    return p.with_name(p.name + PARTIAL_SUFFIX)
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | Path) -> Iterator[Path]:
+    """Yield ``path.partial`` to write; on success rename it onto ``path``, on any exception remove it.
+
+    The rename is atomic (same directory), so ``path`` is either the previous
+    file, absent, or complete.
+    """
+    final = Path(path)
+    partial = partial_path(final)
+    try:
+        yield partial
+        os.replace(partial, final)
+    finally:
+        with contextlib.suppress(FileNotFoundError):
+            partial.unlink()
+
+
+def write_text_atomic(path: str | Path, text: str) -> Path:
+    with atomic_path(path) as partial:
+        partial.write_text(text, encoding="utf-8")
+    return Path(path)
+
+
+def write_bytes_atomic(path: str | Path, data: bytes) -> Path:
+    with atomic_path(path) as partial:
+        partial.write_bytes(data)
+    return Path(path)
+
+
+def remove_partials(directory: str | Path) -> list[Path]:
+    """Remove ``*.partial`` files in directory (not recursive): what an interrupted writer left."""
+    removed = []
+    d = Path(directory)
+    if d.is_dir():
+        for p in d.glob("*" + PARTIAL_SUFFIX):
+            if p.is_file() or p.is_symlink():
+                p.unlink()
+                removed.append(p)
+    return removed
+
+
+def remove_stale(directory: str | Path, names: Iterable[str], inside: Iterable[str] = ()) -> list[str]:
+    """Remove the artefacts ``names`` from directory, and stray ``*.partial`` files; return what went.
+
+    Only the given names are touched, never other files. A directory among
+    ``names`` loses the files named in ``inside`` (and its ``*.partial``
+    files), then goes too if that left it empty: a user's own files in it stay.
+    """
+    d = Path(directory)
+    removed: list[str] = []
+    if not d.is_dir():
+        return removed
+    inside = list(inside)
+    for name in names:
+        p = d / name
+        if p.is_symlink() or p.is_file():
+            p.unlink()
+            removed.append(name)
+        elif p.is_dir():
+            removed += [f"{name}/{stale}" for stale in remove_stale(p, inside)]
+            with contextlib.suppress(OSError):
+                p.rmdir()  # only if empty
+                removed.append(f"{name}/")
+    removed += [p.name for p in remove_partials(d)]
+    return removed
+
+
+def file_state(path: str | Path) -> tuple[int, int, int] | None:
+    """(inode, size, mtime_ns) of a file, None if absent: tells whether a command rewrote it."""
+    try:
+        st = os.stat(path)
+    except OSError:
+        return None
+    return st.st_ino, st.st_size, st.st_mtime_ns
+
+
+# --- signals -------------------------------------------------------------------------------------------
+
+
+class Stopped(KeyboardInterrupt):
+    """SIGINT or SIGTERM, raised by :func:`signals_raise` (a KeyboardInterrupt, so ``except Exception``
+    blocks let it through)."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+        self.signal_name = signal.Signals(signum).name
+
+
+def exit_status(exc: BaseException) -> int:
+    """128 + the signal that stopped a command (130 for a plain KeyboardInterrupt, i.e. Ctrl-C)."""
+    name = getattr(exc, "signal_name", "SIGINT")
+    return 128 + int(getattr(signal, name, signal.SIGINT))
+
+
+def signal_name(exc: BaseException) -> str:
+    return getattr(exc, "signal_name", "SIGINT")
+
+
+@contextlib.contextmanager
+def signals_raise(make_exception: Callable[[int], BaseException] = Stopped) -> Iterator[None]:
+    """SIGINT and SIGTERM raise make_exception(signum) once; later ones are ignored while it cleans up.
+
+    The previous handlers come back when the block ends.
+    """
+
+    def stop(signum: int, frame: object) -> None:
+        for s in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(s, signal.SIG_IGN)
+        raise make_exception(signum)
+
+    previous = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+
+
+# --- messages ------------------------------------------------------------------------------------------
+
+
+def short_text(text: str, limit: int = VALUE_LIMIT) -> str:
+    """text, or its start, an ellipsis and its length when longer than limit."""
+    if len(text) <= limit:
+        return text
+    return f"{text[:limit - 20]}... ({len(text):,} characters)"
+
+
+def short(value: object, limit: int = VALUE_LIMIT) -> str:
+    """repr(value), cut to about ``limit`` characters with an ellipsis and the value's size."""
+    try:
+        text = repr(value)
+    except Exception:  # a repr that fails (deep recursion): say what it is
+        text = f"<{type(value).__name__}>"
+    if len(text) <= limit:
+        return text
+    if isinstance(value, str):
+        size = f"{len(value):,} characters"
+    elif isinstance(value, (list, tuple, dict, set)):
+        size = f"{len(value):,} items"
+    else:
+        size = f"{len(text):,} characters"
+    return f"{text[:limit - 20]}... ({size})"
+
+
+def one_line(message: str, limit: int = MESSAGE_LIMIT) -> str:
+    """message on one line (line breaks and other control characters as spaces), cut to about limit."""
+    text = "".join(c if c.isprintable() else " " for c in message)
+    if len(text) > limit:
+        text = f"{text[:limit * 3 // 4]} ... {text[-limit // 5:]} ({len(text):,} characters)"
+    return text
+
+
+def is_broken_pipe(exc: BaseException) -> bool:
+    return isinstance(exc, BrokenPipeError) or (isinstance(exc, OSError) and exc.errno == errno.EPIPE)
+
+
+def rmtree_quietly(path: str | Path) -> None:
+    shutil.rmtree(path, ignore_errors=True)
