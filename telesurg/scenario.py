@@ -18,6 +18,8 @@ from pathlib import Path
 from typing import Any, Literal, get_args, get_origin, get_type_hints
 
 from telesurg.channel import DELAY_TOLERANCE
+from telesurg.outputs import short as _short
+from telesurg.outputs import short_text as _short_text
 
 #: The derived 3D scene rate stays at or below 50 Hz: smooth, and cheap to log.
 DEFAULT_SCENE_PERIOD = 1.0 / 50.0
@@ -28,6 +30,11 @@ Contact = Literal["attached", "unilateral"]
 
 class ScenarioError(ValueError):
     """Bad scenario input: the message names the key and what is allowed."""
+
+
+def _name(text: str) -> str:
+    """A section or key name for a message: as written if short and printable, else shortened repr."""
+    return text if len(text) <= 60 and text.isprintable() else _short(text)
 
 
 def _spec(default: Any, unit: str, *, gt: float | None = None, ge: float | None = None,
@@ -184,14 +191,17 @@ def _describe_bounds(meta: Mapping[str, Any]) -> str:
 
 def _coerce_number(key: str, value: Any, meta: Mapping[str, Any], what: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ScenarioError(f"{key}: expected {what}, got {value!r}")
-    v = float(value)
+        raise ScenarioError(f"{key}: expected {what}, got {_short(value)}")
+    try:
+        v = float(value)
+    except OverflowError:  # an integer past the float range
+        v = math.inf
     ok = math.isfinite(v)
     ok = ok and (meta["gt"] is None or v > meta["gt"])
     ok = ok and (meta["ge"] is None or v >= meta["ge"])
     ok = ok and (meta["le"] is None or v <= meta["le"])
     if not ok:
-        raise ScenarioError(f"{key} = {value!r}: must be {what}")
+        raise ScenarioError(f"{key} = {_short(value)}: must be {what}")
     return v
 
 
@@ -200,7 +210,8 @@ def _coerce(key: str, value: Any, hint: Any, meta: Mapping[str, Any]) -> Any:
     if get_origin(hint) is Literal:
         allowed = get_args(hint)
         if value not in allowed:
-            raise ScenarioError(f"{key} = {value!r}: allowed values are {', '.join(map(repr, allowed))}")
+            raise ScenarioError(
+                f"{key} = {_short(value)}: allowed values are {', '.join(map(repr, allowed))}")
         return value
     if hint is float:
         return _coerce_number(key, value, meta, _describe_bounds(meta))
@@ -208,7 +219,7 @@ def _coerce(key: str, value: Any, hint: Any, meta: Mapping[str, Any]) -> Any:
         n = meta["length"]
         what = f"a list of {n} finite numbers" + (f" ({meta['unit']})" if meta["unit"] else "")
         if not isinstance(value, (list, tuple)) or len(value) != n:
-            raise ScenarioError(f"{key} = {value!r}: expected {what}")
+            raise ScenarioError(f"{key} = {_short(value)}: expected {what}")
         return tuple(_coerce_number(key, v, {**meta, "gt": None, "ge": None, "le": None}, what)
                      for v in value)
     raise TypeError(f"unsupported config type {hint!r} for {key}")  # a bug, not bad input
@@ -216,14 +227,14 @@ def _coerce(key: str, value: Any, hint: Any, meta: Mapping[str, Any]) -> Any:
 
 def _build_section(name: str, base: Any, values: Any) -> Any:
     if not isinstance(values, Mapping):
-        raise ScenarioError(f"[{name}]: expected a table of keys, got {values!r}")
+        raise ScenarioError(f"[{name}]: expected a table of keys, got {_short(values)}")
     hints = get_type_hints(type(base))
     by_key = {_toml_key(f.name): f for f in dataclasses.fields(base)}
     changes = {}
     for key, value in values.items():
         f = by_key.get(key)
         if f is None:
-            raise ScenarioError(f"{name}.{key}: unknown key; allowed keys are {', '.join(by_key)}")
+            raise ScenarioError(f"{name}.{_name(key)}: unknown key; allowed keys are {', '.join(by_key)}")
         changes[f.name] = _coerce(f"{name}.{key}", value, hints[f.name], f.metadata)
     return dataclasses.replace(base, **changes)
 
@@ -260,7 +271,8 @@ def scenario_from_dict(data: Mapping[str, Any]) -> Scenario:
     changes = {}
     for name, values in data.items():
         if name not in sections:
-            raise ScenarioError(f"[{name}]: unknown section; allowed sections are {', '.join(sections)}")
+            raise ScenarioError(
+                f"[{_name(name)}]: unknown section; allowed sections are {', '.join(sections)}")
         changes[name] = _build_section(name, getattr(base, name), values)
     scenario = dataclasses.replace(base, **changes)
     _check_consistency(scenario)
@@ -272,12 +284,57 @@ def parse_override(text: str) -> tuple[str, str, Any]:
     name, sep, raw = text.partition("=")
     section, dot, key = name.strip().partition(".")
     if not sep or not dot or not section or not key:
-        raise ScenarioError(f"--set {text!r}: expected section.key=value, e.g. channel.forward_delay=0.5")
+        raise ScenarioError(
+            f"--set {_short(text)}: expected section.key=value, e.g. channel.forward_delay=0.5")
     try:
         value = tomllib.loads(f"v = {raw.strip()}")["v"]
-    except tomllib.TOMLDecodeError:
+    except (tomllib.TOMLDecodeError, ValueError, RecursionError):  # not TOML: a bare string
         value = raw.strip()
     return section, key.strip(), value
+
+
+MAX_SCENARIO_BYTES = 1 << 20  # a scenario file is a few kB; anything past 1 MiB is not one
+_MCAP_MAGIC = b"\x89MCAP"
+
+
+def _read_scenario_text(p: Path) -> str:
+    """The text of a scenario file; ScenarioError (one line) for anything that is not a readable one.
+
+    Refuses what is not a regular file before opening it (a FIFO would block,
+    /dev/zero never end), and an MCAP log with a hint to use --from. A UTF-8
+    byte order mark is accepted and dropped.
+    """
+    import os
+    import stat
+
+    try:
+        info = os.stat(p)
+        if stat.S_ISDIR(info.st_mode):
+            raise ScenarioError(f"{p}: is a directory, expected a .toml scenario file")
+        if not stat.S_ISREG(info.st_mode):
+            kind = ("a FIFO" if stat.S_ISFIFO(info.st_mode) else "a socket" if stat.S_ISSOCK(info.st_mode)
+                    else "a device" if stat.S_ISCHR(info.st_mode) or stat.S_ISBLK(info.st_mode)
+                    else "not a regular file")
+            raise ScenarioError(f"{p}: is {kind}, expected a .toml scenario file")
+        if info.st_size > MAX_SCENARIO_BYTES:
+            raise ScenarioError(f"{p}: {info.st_size:,} bytes, too large for a scenario file "
+                                f"(at most {MAX_SCENARIO_BYTES:,})")
+        with open(p, "rb") as f:
+            raw = f.read(MAX_SCENARIO_BYTES + 1)
+    except FileNotFoundError:
+        raise ScenarioError(f"{p}: no such scenario file") from None
+    except OSError as exc:  # ELOOP, EACCES, ENAMETOOLONG, EISDIR, ...
+        raise ScenarioError(f"{p}: cannot read it ({exc.strerror or type(exc).__name__})") from None
+    if raw.startswith(_MCAP_MAGIC):
+        raise ScenarioError(f"{p}: is an MCAP log, not a scenario file; to use the scenario it was "
+                            f"run with, give --from {p}")
+    if raw.startswith((b"\xff\xfe", b"\xfe\xff")):
+        raise ScenarioError(f"{p}: is UTF-16 text (it starts with a UTF-16 byte order mark); "
+                            "save it as UTF-8")
+    try:
+        return raw.decode("utf-8-sig")  # drops a UTF-8 byte order mark
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{p}: not a UTF-8 text file (byte {exc.start} is not UTF-8)") from None
 
 
 def load_scenario(path: str | Path | None = None, overrides: list[str] = ()) -> Scenario:
@@ -285,16 +342,14 @@ def load_scenario(path: str | Path | None = None, overrides: list[str] = ()) -> 
     data: dict[str, Any] = {}
     if path is not None:
         p = Path(path)
+        text = _read_scenario_text(p)
         try:
-            data = tomllib.loads(p.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise ScenarioError(f"{p}: no such scenario file") from None
-        except IsADirectoryError:
-            raise ScenarioError(f"{p}: is a directory, expected a .toml scenario file") from None
-        except UnicodeDecodeError:
-            raise ScenarioError(f"{p}: not a UTF-8 text file") from None
+            data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
-            raise ScenarioError(f"{p}: malformed TOML: {exc}") from None
+            raise ScenarioError(f"{p}: malformed TOML: {_short_text(str(exc), 200)}") from None
+        except (ValueError, RecursionError) as exc:  # a 5000-digit integer, thousands of nested arrays
+            reason = _short_text(str(exc) or type(exc).__name__, 200)
+            raise ScenarioError(f"{p}: malformed TOML: {reason}") from None
     return scenario_from_dict(with_overrides(data, overrides))
 
 
@@ -304,7 +359,7 @@ def with_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any]
         section, key, value = parse_override(text)
         table = data.setdefault(section, {})
         if not isinstance(table, dict):
-            raise ScenarioError(f"[{section}]: expected a table of keys, got {table!r}")
+            raise ScenarioError(f"[{_name(section)}]: expected a table of keys, got {_short(table)}")
         table[key] = value
     return data
 
