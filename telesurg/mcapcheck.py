@@ -10,15 +10,20 @@ from __future__ import annotations
 
 import hashlib
 import json
+import struct
+import zlib
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from mcap.exceptions import EndOfFile, RecordLengthLimitExceeded
+from mcap.opcode import Opcode
 from mcap.records import Attachment, Channel, Chunk, DataEnd, Footer, Message, Metadata, Schema
-from mcap.stream_reader import StreamReader, breakup_chunk
+from mcap.stream_reader import CRCValidationError, StreamReader, breakup_chunk
 from mcap.writer import CompressionType, Writer
 
 from telesurg.mcaplog import READ_ERRORS, LogError, resolve_log_path
+from telesurg.outputs import atomic_path, short_text
 from telesurg.scenario import Scenario, scenario_from_dict, with_overrides
 
 
@@ -38,37 +43,124 @@ class LogReport:
 
     path: Path
     size: int  # bytes
-    complete: bool  # footer read: summary and index written
+    complete: bool  # footer read and every record intact: summary and index written
     readable_bytes: int  # end of the last whole record
     chunks: int = 0
     topics: dict[int, TopicSummary] = field(default_factory=dict)  # by channel id
     metadata: list[str] = field(default_factory=list)
     attachments: list[str] = field(default_factory=list)
     stopped_by: str = ""  # why reading stopped early, for an incomplete file
+    corrupt: str = ""  # why the file is damaged (CRC or record errors), "" if it is not
+    finished: bool = False  # the file ends with a footer and the closing magic: its writer finished
 
     @property
     def messages(self) -> int:
         return sum(t.messages for t in self.topics.values())
+
+    @property
+    def condition(self) -> str:
+        """complete, unfinished (records intact, no summary: a killed writer) or corrupt."""
+        return "corrupt" if self.corrupt else "complete" if self.complete else "unfinished"
 
     def time_range(self) -> tuple[float, float] | None:
         stamps = [s for t in self.topics.values() for s in (t.first_time, t.last_time) if s is not None]
         return (min(stamps) / 1e9, max(stamps) / 1e9) if stamps else None
 
 
+#: What reading a file that simply ends too early raises: a torn last record, no footer. The
+#: foxglove writer streams a chunk under a placeholder length (2^64 - 1) until it ends it, so a
+#: killed writer's last record is often "too long".
+_END_OF_DATA = (EndOfFile, EOFError, struct.error, RecordLengthLimitExceeded)
+_FOOTER = struct.Struct("<BQQQI")  # opcode, length, summary_start, summary_offset_start, summary_crc
+_MAGIC = b"\x89MCAP0\r\n"
+
+
+def _tail(path: Path, size: int) -> tuple[int, int] | None:
+    """(summary_start, summary_crc) if the file ends with a footer and the MCAP magic, else None."""
+    if size < len(_MAGIC) * 2 + _FOOTER.size:
+        return None
+    with open(path, "rb") as f:
+        f.seek(size - len(_MAGIC) - _FOOTER.size)
+        tail = f.read()
+    if tail[-len(_MAGIC):] != _MAGIC:
+        return None
+    opcode, length, summary_start, _, summary_crc = _FOOTER.unpack(tail[:_FOOTER.size])
+    if opcode != Opcode.FOOTER or length != _FOOTER.size - 9:
+        return None
+    return summary_start, summary_crc
+
+
+def _summary_crc_problem(path: Path, size: int, summary_start: int, summary_crc: int) -> str:
+    """Why the summary section fails its CRC ('' if it passes or has none)."""
+    if summary_crc == 0 or summary_start == 0:
+        return ""
+    end = size - len(_MAGIC) - 4  # up to the footer's summary_crc field
+    if not 0 < summary_start <= end:
+        return f"the footer points its summary at byte {summary_start:,}, outside the file"
+    crc = 0
+    with open(path, "rb") as f:
+        f.seek(summary_start)
+        left = end - summary_start
+        while left > 0:
+            block = f.read(min(left, 1 << 20))
+            if not block:
+                break
+            crc = zlib.crc32(block, crc)
+            left -= len(block)
+    return "" if crc == summary_crc else "the summary section fails its CRC"
+
+
+def _attachment_crc_ok(f, start: int, end: int) -> bool:
+    """An Attachment record's own CRC (the mcap reader skips it): crc32 of its fields after the
+    opcode and length, stored in its last 4 bytes (0: none)."""
+    here = f.tell()
+    try:
+        f.seek(start)
+        raw = f.read(end - start)
+    finally:
+        f.seek(here)
+    if len(raw) < 13:
+        return False
+    stored = struct.unpack("<I", raw[-4:])[0]
+    return stored == 0 or zlib.crc32(raw[9:-4]) == stored
+
+
 def _records(path: Path, report: LogReport) -> Iterator[object]:
-    """Every whole record in file order; stops quietly at a torn or missing tail (noted in report)."""
+    """Every whole record in file order; stops quietly at a torn, corrupt or missing tail, noting why
+    in report: stopped_by always, corrupt when the records themselves are damaged (a CRC, a record
+    that does not parse, a file whose writer finished but that ends too early)."""
+    tail = _tail(path, report.size)
+    report.finished = tail is not None
     with open(path, "rb") as f:
         try:
             for record in StreamReader(f, validate_crcs=True, emit_chunks=True).records:
-                report.readable_bytes = f.tell()
+                start, report.readable_bytes = report.readable_bytes, f.tell()
                 if isinstance(record, Chunk):
+                    inner = breakup_chunk(record, validate_crc=True)
                     report.chunks += 1
-                    yield from breakup_chunk(record, validate_crc=True)
+                    yield from inner
                 else:
+                    if isinstance(record, Attachment) and not _attachment_crc_ok(f, start, f.tell()):
+                        raise CRCValidationError(0, 1, record)
                     yield record
             report.readable_bytes = f.tell()
         except READ_ERRORS as exc:
             report.stopped_by = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
+            report.stopped_by = short_text(" ".join(report.stopped_by.split()), 200)
+            if isinstance(exc, CRCValidationError):
+                report.corrupt = f"{type(exc.record).__name__} record fails its CRC"
+            elif not isinstance(exc, _END_OF_DATA):
+                report.corrupt = f"a damaged record ({report.stopped_by})"
+            elif report.finished:
+                report.corrupt = ("the file ends with a footer, so its writer finished, but a record "
+                                  f"before it is damaged ({report.stopped_by})")
+            if report.corrupt:
+                report.corrupt += f" after byte {report.readable_bytes:,}"
+                report.complete = False
+    if tail is not None and not report.corrupt and not report.stopped_by:
+        report.corrupt = _summary_crc_problem(path, report.size, *tail)
+        if report.corrupt:
+            report.complete = False
 
 
 def inspect_log(run: str | Path) -> LogReport:
@@ -102,7 +194,10 @@ def _scan(path: Path, report: LogReport, schemas: dict[int, Schema]) -> Iterator
                 record.topic, schema.name if schema else "", record.message_encoding))
             yield record
         elif isinstance(record, Message):
-            topic = report.topics[record.channel_id]
+            topic = report.topics.get(record.channel_id)
+            if topic is None:  # no channel record before it: written by something else, or damaged
+                report.corrupt = report.corrupt or f"a message on channel {record.channel_id}, never declared"
+                continue
             topic.messages += 1
             if topic.first_time is None:
                 topic.first_time = record.log_time
@@ -126,7 +221,7 @@ def recover_log(run: str | Path, out: str | Path) -> LogReport:
     schema_ids: dict[int, int] = {}
     channel_ids: dict[int, int] = {}
     schemas: dict[int, Schema] = {}
-    with open(out, "wb") as f:
+    with atomic_path(out) as partial, open(partial, "wb") as f:
         writer = Writer(f, compression=CompressionType.ZSTD)
         writer.start(profile="", library="telesurg check --recover")
         for record in _scan(path, source, schemas):
@@ -145,21 +240,23 @@ def recover_log(run: str | Path, out: str | Path) -> LogReport:
                 writer.add_attachment(record.create_time, record.log_time, record.name,
                                       record.media_type, record.data)
         writer.finish()
-    if source.readable_bytes == 0 and source.stopped_by:
-        out.unlink()
-        raise LogError(f"{path}: not an MCAP file ({source.stopped_by})")
+        if source.readable_bytes == 0 and source.stopped_by:
+            raise LogError(f"{path}: not an MCAP file ({source.stopped_by})")  # out stays untouched
     return inspect_log(out)
 
 
 def format_report(report: LogReport) -> str:
     """The text ``telesurg check`` prints."""
     lines = []
-    if report.complete:
+    readable = (f"{report.messages:,} messages in {report.chunks} chunks, "
+                f"{report.readable_bytes:,} of {report.size:,} bytes")
+    if report.corrupt:
+        lines.append(f"{report.path}: CORRUPT, {report.corrupt}; readable before the damage: {readable}")
+    elif report.complete:
         lines.append(f"{report.path}: complete MCAP log (summary and index written), {report.size:,} bytes")
     else:
         lines.append(f"{report.path}: INCOMPLETE, no summary or index (the writer did not finish); "
-                     f"recoverable: {report.messages:,} messages in {report.chunks} chunks, "
-                     f"{report.readable_bytes:,} of {report.size:,} bytes")
+                     f"recoverable: {readable}")
     span = report.time_range()
     if span is not None:
         lines.append(f"  time range: {span[0]:.3f} .. {span[1]:.3f} s")
@@ -171,6 +268,15 @@ def format_report(report: LogReport) -> str:
     lines.append(f"  metadata: {', '.join(report.metadata) or 'none'}; "
                  f"attachments: {', '.join(report.attachments) or 'none'}")
     return "\n".join(lines)
+
+
+def verdict(report: LogReport) -> str:
+    """One line for a log that is not complete: unfinished or corrupt, and what --recover can do."""
+    if report.corrupt:
+        return (f"{report.path}: corrupt: {report.corrupt}; --recover copies the "
+                f"{report.messages:,} messages before the damage")
+    return (f"{report.path}: incomplete: the writer did not finish (killed?); --recover copies its "
+            f"{report.messages:,} readable messages into a complete file")
 
 
 def logged_scenario(run: str | Path, overrides: list[str] = ()) -> Scenario:
@@ -191,4 +297,10 @@ def logged_scenario(run: str | Path, overrides: list[str] = ()) -> Scenario:
                        + (f" ({report.stopped_by})" if report.stopped_by else ""))
     if "sha256" in stored and hashlib.sha256(stored["json"].encode()).hexdigest() != stored["sha256"]:
         raise LogError(f"{path}: scenario metadata does not match its sha256")
-    return scenario_from_dict(with_overrides(json.loads(stored["json"]), overrides))
+    try:
+        data = json.loads(stored["json"])
+    except ValueError as exc:
+        raise LogError(f"{path}: scenario metadata is not JSON ({short_text(str(exc), 120)})") from None
+    if not isinstance(data, dict):
+        raise LogError(f"{path}: scenario metadata is not a table of sections")
+    return scenario_from_dict(with_overrides(data, overrides))

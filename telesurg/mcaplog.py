@@ -308,8 +308,24 @@ def read_state_log(run: str | Path) -> StateLog:
             columns.setdefault(key, []).append(value[0])
 
     metadata, attachments = _read_topic(path, STATE_TOPIC, STATE_SCHEMA_NAME, collect)
-    fields = {k: np.asarray(v, dtype=float) for k, v in columns.items()}
+    missing = [k for k in _STATE_FIELDS if k not in columns]
+    ragged = [k for k, v in columns.items() if len(v) != len(times)]
+    if missing or ragged:
+        raise LogError(f"{path}: malformed {STATE_TOPIC} messages (" + (
+            f"no {', '.join(missing[:3])}" if missing else f"{ragged[0]} missing from some") + ")")
+    try:
+        fields = {k: np.asarray(v, dtype=float) for k, v in columns.items()}
+    except (ValueError, TypeError) as exc:  # ragged vectors, strings where numbers belong
+        raise LogError(f"{path}: malformed {STATE_TOPIC} messages ({str(exc)[:120]})") from None
     return StateLog(np.asarray(times), fields, metadata, attachments)
+
+
+#: Every field of /telesurg/state as read_state_log flattens it ("master.q", ...).
+_STATE_FIELDS = tuple(
+    f"{name}.{key}" if sub else name
+    for name, spec in STATE_SCHEMA["properties"].items() if name != "t"
+    for sub in [spec.get("type") == "object"]
+    for key in (spec["properties"] if sub else [None]))
 
 
 @dataclass(frozen=True)
