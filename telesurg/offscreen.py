@@ -18,7 +18,27 @@ import sys
 ALLOWED = ("egl", "osmesa", "glfw")  # MUJOCO_GL values telesurg renders with
 PROBE_TIMEOUT = 60.0  # s; a probe only imports mujoco and makes a 16 x 16 context
 
-_PROBE = "from mujoco.{0} import GLContext\nc = GLContext(16, 16)\nc.make_current()\nc.free()\n"
+# The probe does what a render does first: a context made current, then MuJoCo's renderer context on
+# it. Warnings are errors: GLFW reports a failed init (no display) as warnings and carries on.
+_PROBE = """\
+import os, sys, warnings
+warnings.simplefilter("error")
+try:
+    import mujoco
+    from mujoco.{0} import GLContext
+    c = GLContext(16, 16)
+    c.make_current()
+    model = mujoco.MjModel.from_xml_string("<mujoco/>")
+    mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_100).free()
+    c.free()
+except BaseException as exc:
+    reason = " ".join(f"{{type(exc).__name__}}: {{exc}}".split())
+    sys.stderr.write(f"{1}{{reason}}\\n")
+    sys.stderr.flush()
+    os._exit(1)  # no teardown: a half-made context's __del__ would only add noise
+"""
+_REASON = "telesurg-probe-failed: "
+_probed: dict[tuple, str | None] = {}  # (backend, environment) -> probe(): the answer cannot change
 
 
 class NoOffscreenGL(RuntimeError):
@@ -26,17 +46,29 @@ class NoOffscreenGL(RuntimeError):
 
 
 def probe(backend: str) -> str | None:
-    """None if a ``backend`` (one of ALLOWED) context can be made here, else why not (one line)."""
+    """None if a ``backend`` (one of ALLOWED) context can be made here, else why not (one line).
+
+    Each answer is kept for the process (per backend and environment): a second render in the same
+    process does not pay for a second child.
+    """
     env = {**os.environ, "MUJOCO_GL": backend}
+    key = (backend, tuple(sorted(env.items())))
+    if key not in _probed:
+        _probed[key] = _probe(backend, env)
+    return _probed[key]
+
+
+def _probe(backend: str, env: dict[str, str]) -> str | None:
     try:
-        proc = subprocess.run([sys.executable, "-c", _PROBE.format(backend)], env=env,
+        proc = subprocess.run([sys.executable, "-c", _PROBE.format(backend, _REASON)], env=env,
                               capture_output=True, text=True, timeout=PROBE_TIMEOUT)
     except (OSError, subprocess.TimeoutExpired) as exc:
         return f"{type(exc).__name__}: {exc}"
     if proc.returncode == 0:
         return None
     lines = [line.strip() for line in proc.stderr.splitlines() if line.strip()]
-    return lines[-1] if lines else f"probe exited with status {proc.returncode}"
+    told = [line[len(_REASON):] for line in lines if line.startswith(_REASON)]
+    return told[-1] if told else lines[-1] if lines else f"probe exited with status {proc.returncode}"
 
 
 def select_backend() -> str | None:

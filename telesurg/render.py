@@ -26,6 +26,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -34,6 +35,7 @@ import mujoco
 import numpy as np
 
 from telesurg.mcaplog import LogError, read_pose_log, read_state_log, resolve_log_path
+from telesurg.outputs import OutputError, check_output_file, partial_path
 
 DEFAULT_CAMERA = "video"  # the MJCF camera used unless --camera says otherwise
 FREE_CAMERA = "free"  # MuJoCo's free camera, framed by the MJCF's <statistic> and <global>
@@ -47,6 +49,8 @@ ARROW_MIN_LENGTH = 0.002  # m; shorter arrows (forces under 0.2 N) are not drawn
 MAX_FPS = 240.0
 MAX_SPEED = 100.0
 MAX_SIZE = 4096  # pixels, either side
+#: The container is MP4, whatever the name: an --out with another extension is refused.
+VIDEO_SUFFIXES = (".mp4",)
 #: x264 settings: "veryfast" keeps encoding off the critical path on 2 cores; crf 20 is
 #: visually lossless for flat-shaded scenes.
 X264_OPTIONS = ("-preset", "veryfast", "-crf", "20", "-movflags", "+faststart", "-f", "mp4")
@@ -144,7 +148,7 @@ def render_video(
     delays = (scenario.channel.forward_delay, scenario.channel.backward_delay)
 
     out_path = Path(out) if out is not None else path.parent / "video.mp4"
-    partial = out_path.with_name(out_path.name + ".partial")
+    partial = partial_path(out_path)
     _claim_output(out_path, partial)
     backend = os.environ.get("MUJOCO_GL", "egl").lower()
     start = time.perf_counter()
@@ -174,15 +178,17 @@ def render_video(
 
 
 def _claim_output(out: Path, partial: Path) -> None:
-    """Refuse an ``out`` that cannot be written (a directory, no permission) before anything renders.
+    """Refuse an ``out`` that cannot be written (a directory, not .mp4, no permission) before anything
+    renders (telesurg.outputs' checks, raised as RenderSettingsError).
 
     Creates the parent directories and an empty ``partial`` file, which the encoder then overwrites.
     """
-    if out.is_dir():
-        raise RenderSettingsError(f"--out {out}: is a directory; give a file name, e.g. {out / 'video.mp4'}")
     try:
+        check_output_file(out, "--out", VIDEO_SUFFIXES)
         out.parent.mkdir(parents=True, exist_ok=True)
         partial.open("wb").close()
+    except OutputError as exc:
+        raise RenderSettingsError(str(exc)) from None
     except FileExistsError:  # mkdir met a file where a folder should be
         raise RenderSettingsError(f"--out {out}: cannot write there (a parent is not a directory)") from None
     except OSError as exc:
@@ -287,17 +293,24 @@ def _gl_context(width: int, height: int):
     """An offscreen GL context of the MUJOCO_GL backend, chosen here rather than at mujoco's import."""
     backend = os.environ.get("MUJOCO_GL", "egl").lower()
     try:
-        if backend == "egl":
-            from mujoco.egl import GLContext
-        elif backend == "osmesa":
-            from mujoco.osmesa import GLContext
-        else:
-            GLContext = mujoco.GLContext
-        context = GLContext(width, height)
-        context.make_current()
-    except Exception as exc:  # ImportError, RuntimeError, OpenGL errors: all mean "no context"
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # GLFW reports a failed init as warnings, then carries on
+            context = _make_context(backend, width, height)
+    except Exception as exc:  # ImportError, RuntimeError, OpenGL errors, GLFWError: all mean "no context"
         raise RenderError(f"cannot create an offscreen OpenGL context with MUJOCO_GL={backend}: "
                           f"{type(exc).__name__}: {exc}".replace("\n", " ")) from None
+    return context
+
+
+def _make_context(backend: str, width: int, height: int):
+    if backend == "egl":
+        from mujoco.egl import GLContext
+    elif backend == "osmesa":
+        from mujoco.osmesa import GLContext
+    else:
+        GLContext = mujoco.GLContext
+    context = GLContext(width, height)
+    context.make_current()
     return context
 
 
