@@ -19,6 +19,7 @@ import numpy as np  # noqa: E402
 from telesurg.dynamics import theta_from_masses  # noqa: E402
 from telesurg.mcaplog import StateLog  # noqa: E402
 from telesurg.metrics import delayed  # noqa: E402
+from telesurg.outputs import atomic_path  # noqa: E402
 from telesurg.tissue import HeartSurface  # noqa: E402
 
 Format = Literal["png", "svg", "pdf"]
@@ -166,10 +167,12 @@ def draw_figures(log: StateLog, out_dir: str | Path, fmt: Format = "png") -> lis
     with plt.rc_context(STYLE):
         for name, title in FIGURES.items():
             fig = makers[name](title)
-            fig.tight_layout()
-            path = out / f"{name}.{fmt}"
-            fig.savefig(path, dpi=DPI)
-            plt.close(fig)
+            try:
+                fig.tight_layout()
+                path = out / f"{name}.{fmt}"
+                _save(fig, path, fmt)
+            finally:
+                plt.close(fig)
             paths.append(path)
     return paths
 
@@ -179,16 +182,24 @@ def draw_delay_sweep(curves: dict[float, tuple[np.ndarray, np.ndarray]], ultimat
     """Theorem 1: |X(t)| for each delay, log scale, with its measured ultimate bound dashed."""
     with plt.rc_context(STYLE):
         fig, ax = plt.subplots(figsize=FIGURE_SIZE)
-        cmap = plt.get_cmap("viridis")
-        for i, (delay, (t, norm)) in enumerate(sorted(curves.items())):
-            color = cmap(i / max(len(curves) - 1, 1))
-            ax.semilogy(t, norm, color=color, label=f"T = {delay:g} s")
-            ax.axhline(ultimate[delay], color=color, linestyle="--", linewidth=0.9)
-        ax.set_xlabel("time (s)")
-        ax.set_ylabel(r"$\|\bar X(t)\|$ (rad, rad/s)")
-        ax.set_title("Theorem 1: state norm per delay; dashed, sup over the last 5 s")
-        ax.legend(loc="upper right", ncol=2)
-        fig.tight_layout()
-        fig.savefig(path, dpi=DPI)
-        plt.close(fig)
+        try:
+            cmap = plt.get_cmap("viridis")
+            for i, (delay, (t, norm)) in enumerate(sorted(curves.items())):
+                color = cmap(i / max(len(curves) - 1, 1))
+                ax.semilogy(t, norm, color=color, label=f"T = {delay:g} s")
+                ax.axhline(ultimate[delay], color=color, linestyle="--", linewidth=0.9)
+            ax.set_xlabel("time (s)")
+            ax.set_ylabel(r"$\|\bar X(t)\|$ (rad, rad/s)")
+            ax.set_title("Theorem 1: state norm per delay; dashed, sup over the last 5 s")
+            ax.legend(loc="upper right", ncol=2)
+            fig.tight_layout()
+            _save(fig, Path(path), Path(path).suffix.lstrip(".") or "png")
+        finally:
+            plt.close(fig)
     return Path(path)
+
+
+def _save(fig, path: Path, fmt: str) -> None:
+    """Write a figure under a temporary name and rename it: path is never a half-written file."""
+    with atomic_path(path) as partial:
+        fig.savefig(partial, dpi=DPI, format=fmt)

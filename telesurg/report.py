@@ -24,8 +24,11 @@ like any other.
 
 from __future__ import annotations
 
+import contextlib
+import dataclasses
 import json
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -33,7 +36,7 @@ import numpy as np
 
 from telesurg.dynamics import theta_from_masses
 from telesurg.figures import FIGURES, Format, draw_delay_sweep, draw_figures, velocity_error
-from telesurg.mcaplog import StateLog, read_state_log
+from telesurg.mcaplog import LogError, StateLog, read_state_log, resolve_log_path
 from telesurg.metrics import (
     ULTIMATE_WINDOW,
     delayed,
@@ -42,6 +45,7 @@ from telesurg.metrics import (
     settling_time_to,
     state_norm,
 )
+from telesurg.outputs import RUN_DERIVED, remove_stale, short_text, write_text_atomic
 from telesurg.scenario import Scenario
 from telesurg.theory import UltimateBound, theorem2_bound
 
@@ -52,17 +56,72 @@ PARAMETER_RATE = 0.01  # per second
 SWEEP_DELAYS = (0.0, 0.1, 0.5, 1.0, 2.0)
 
 
+#: A claim of the paper's Section 6 speaks of the first 3 s, then of a final ULTIMATE_WINDOW:
+#: a finished run shorter than this gets the verdict "n/a".
+CLAIM_HORIZON = 3.0  # s
+MIN_CLAIM_DURATION = CLAIM_HORIZON + ULTIMATE_WINDOW
+
+
 @dataclass(frozen=True)
 class Claim:
     claim: str
     measured: str
     definition: str
-    agrees: bool
+    agrees: bool | None  # None: the run cannot speak to this claim (verdict "n/a", note says why)
     note: str = ""
 
     @property
     def verdict(self) -> str:
-        return "agrees" if self.agrees else "differs"
+        return "n/a" if self.agrees is None else "agrees" if self.agrees else "differs"
+
+
+@dataclass(frozen=True)
+class RunStatus:
+    """How a logged run ended, read from its log (and its summary.json, if beside it, for the reason)."""
+
+    finished: bool  # the log reaches t = duration
+    end_time: float  # s, last logged /telesurg/state
+    duration: float  # s, the scenario's
+    message: str  # "" when finished; else what stopped it
+
+    def claims_note(self) -> str:
+        """Why no claim of this run gets a verdict ('' when they can)."""
+        if not self.finished:
+            return f"the run did not finish ({self.message})"
+        if self.duration < MIN_CLAIM_DURATION - 1e-9:
+            return (f"the run lasts {self.duration:g} s, and a claim needs at least {MIN_CLAIM_DURATION:g} s "
+                    f"({CLAIM_HORIZON:g} s to settle, then the final {ULTIMATE_WINDOW:g} s)")
+        return ""
+
+
+def run_status(log: StateLog, log_path: str | Path | None = None) -> RunStatus:
+    """Whether the log's run finished: its last sample is at t = duration (a run that diverged, failed
+    or was interrupted stops logging early). The reason comes from summary.json beside the log when it
+    tells of this run, else the message says only where the log ends."""
+    s = log.scenario()
+    duration, end = s.simulation.duration, float(log.t[-1])
+    if end >= duration - 0.5 * s.simulation.timestep:
+        return RunStatus(True, end, duration, "")
+    message = f"its log ends at t = {end:.3g} s of {duration:g} s: it diverged, failed or was interrupted"
+    if log_path is not None:
+        summary = Path(log_path).parent / "summary.json"
+        try:
+            data = json.loads(summary.read_text())
+            told = str(data["message"]) if data["status"] in ("diverged", "failed", "interrupted") else ""
+            if told and abs(float(data["sim_time"]) - end) <= 0.05 * duration + 0.1:
+                message = told.removeprefix("run ")
+        except (OSError, ValueError, KeyError, TypeError):
+            pass
+    return RunStatus(False, end, duration, message)
+
+
+_SYNCHRONISED = ("The run starts synchronised (e(0) = 0): a settling time or a ratio to a fraction "
+                 "of e(0) is undefined.")
+
+
+def _not_applicable(claims: list[Claim], note: str) -> list[Claim]:
+    note = f"{note[0].upper()}{note[1:]}, so it cannot speak to this claim."
+    return [dataclasses.replace(c, agrees=None, note=note) for c in claims]
 
 
 def _fmt(value: float | None, unit: str = "s") -> str:
@@ -82,8 +141,17 @@ def _initial_conditions(s: Scenario) -> str:
     return (f"q_m(0) = {list(s.master.q0)} rad, q_s(0) = {list(s.slave.q0)} rad, both at rest")
 
 
-def run_claims(log: StateLog) -> list[Claim]:
-    """The claims one run can speak to (Figs. 4-9)."""
+def run_claims(log: StateLog, status: RunStatus | None = None) -> list[Claim]:
+    """The claims one run can speak to (Figs. 4-9), "n/a" when the run did not finish or is too short
+    (see :class:`RunStatus`); ``status`` defaults to :func:`run_status` of the log alone."""
+    status = status or run_status(log)
+    with np.errstate(all="ignore"):  # a degenerate run (one sample, all zero) yields nan, not noise
+        claims = _run_claims(log)
+    note = status.claims_note()
+    return _not_applicable(claims, note) if note else claims
+
+
+def _run_claims(log: StateLog) -> list[Claim]:
     s = log.scenario()
     t, e = log.t, log["sync_error"]
     e0 = float(np.max(np.abs(e[0])))
@@ -96,29 +164,30 @@ def run_claims(log: StateLog) -> list[Claim]:
         "Joint tracking is reached in under 3 s from different initial conditions (Figs. 4, 5)",
         f"{_fmt(track)} (max abs e(0) = {e0:.3g} rad)",
         f"settling time of max_j abs(e_j) to {TRACKING_FRACTION:.0%} of max_j abs(e_j(0))",
-        tracked,
-        "" if tracked else
+        tracked if e0 > 0 else None,
+        _SYNCHRONISED if e0 == 0 else "" if tracked else
         f"The paper gives no initial conditions; ours are {_initial_conditions(s)}. The error "
         "decays as a lightly damped oscillation (Fig. 5) whose envelope, not its first zero "
         "crossing, sets this time; the paper may have judged tracking by eye from Fig. 4."))
 
-    ratio = float(np.max(np.abs(e[final]))) / e0
+    ratio = float(np.max(np.abs(e[final]))) / e0 if e0 > 0 else math.nan
     claims.append(Claim(
         "The position error then converges towards zero (Fig. 5)",
         f"{ratio:.2e} of max abs e(0) over the final {ULTIMATE_WINDOW:g} s",
         f"max over the final {ULTIMATE_WINDOW:g} s of max_j abs(e_j), over max_j abs(e_j(0)); "
         f"towards zero when < {CONVERGED_FRACTION:.0%}",
-        ratio < CONVERGED_FRACTION))
+        ratio < CONVERGED_FRACTION if e0 > 0 else None, _SYNCHRONISED if e0 == 0 else ""))
 
     ev = velocity_error(log)
     peak = float(np.max(np.abs(ev)))
     vtrack = settling_time_to(t, ev, TRACKING_FRACTION * peak)
-    vtracked = vtrack is not None and vtrack < 3.0
+    vtracked = vtrack is not None and vtrack < 3.0 if peak > 0 else None
     claims.append(Claim(
         "Velocities track likewise, in under 3 s (Figs. 6, 7)",
         f"{_fmt(vtrack)} (peak {peak:.3g} rad/s)",
         f"settling time of max_j abs(q_m'(t - T_f) - q_s'(t)) to {TRACKING_FRACTION:.0%} of its peak",
         vtracked,
+        "The velocity error is zero throughout: there is nothing to settle." if vtracked is None else
         "" if vtracked else
         "The velocities ring down with the positions (Fig. 7); see the tracking row."))
 
@@ -206,14 +275,24 @@ def theorem2_claim(bound: UltimateBound, measured_ultimate: float, measured_peak
         "the measured state leaves the computed bound: check the choices")
 
 
-def markdown(claims: list[Claim], title: str, extra: str = "") -> str:
-    lines = [f"# {title}", "", "| claim | measured | definition | verdict |", "|---|---|---|---|"]
+def markdown(claims: list[Claim], title: str, extra: str = "", status: str = "") -> str:
+    lines = [f"# {title}", ""]
+    if status:
+        lines += [f"**{status}**", ""]
+    lines += ["| claim | measured | definition | verdict |", "|---|---|---|---|"]
     for c in claims:
         lines.append(f"| {c.claim} | {c.measured} | {c.definition} | **{c.verdict}** |")
-    notes = [c for c in claims if c.note]
+    notes = [c for c in claims if c.note and c.agrees is not None]
     if notes:
         lines += ["", "## Where the simulation differs from the paper, and why", ""]
         lines += [f"- **{c.claim}** -- {c.note}" for c in notes]
+    unmeasured = [c for c in claims if c.agrees is None]
+    if unmeasured and len(unmeasured) == len(claims) and len({c.note for c in claims}) == 1:
+        lines += ["", "## Why the verdicts are n/a", "",
+                  unmeasured[0].note.replace("this claim", "any of these claims")]
+    elif unmeasured:
+        lines += ["", "## Why some verdicts are n/a", ""]
+        lines += [f"- **{c.claim}** -- {c.note}" for c in unmeasured]
     return "\n".join(lines) + "\n" + (f"\n{extra}\n" if extra else "")
 
 
@@ -223,68 +302,141 @@ class Report:
     figures: list[Path]
     markdown_path: Path
     extra: dict = field(default_factory=dict)
+    status: RunStatus | None = None  # report_run: how the run ended
+
+
+def report_files() -> list[str]:
+    """Every file report and reproduce write into their directory, in every format: what a new report
+    removes first, as stale, and what an interrupted one removes again."""
+    stems = [*FIGURES, "theorem1_delay_sweep"]
+    return ["report.md"] + [f"{stem}.{fmt}" for stem in stems for fmt in ("png", "svg", "pdf")]
+
+
+@contextlib.contextmanager
+def _all_or_nothing(out: Path):
+    """Clear the report files an earlier report left in out; if the block raises (an error, Ctrl-C,
+    SIGTERM), remove the ones it wrote, so out holds a whole report or none."""
+    out.mkdir(parents=True, exist_ok=True)
+    remove_stale(out, report_files())
+    try:
+        yield
+    except BaseException:
+        remove_stale(out, report_files())
+        raise
 
 
 def report_run(run: str | Path, out_dir: str | Path, fmt: Format = "png") -> Report:
-    """Figures and report.md for one run's log (RUN: directory or .mcap)."""
-    log = read_state_log(run)
+    """Figures and report.md for one run's log (RUN: directory or .mcap).
+
+    A run that did not finish, or is shorter than MIN_CLAIM_DURATION, gets
+    "n/a" verdicts and report.md says why at the top.
+    """
+    path = resolve_log_path(run)
+    log = read_state_log(path)
+    try:
+        s = log.scenario()
+    except (KeyError, ValueError, TypeError) as exc:  # ScenarioError is a ValueError
+        raise LogError(f"{path}: no readable scenario metadata ({type(exc).__name__}: "
+                       f"{short_text(str(exc), 200)})") from None
+    status = run_status(log, path)
     out = Path(out_dir)
-    figures = draw_figures(log, out, fmt)
-    claims = run_claims(log)
-    s = log.scenario()
-    norm = state_norm_of(log)
-    extra = (f"State norm: peak {norm.max():.3g} at t = {log.t[int(norm.argmax())]:.3g} s, "
-             f"ultimate sup (final {ULTIMATE_WINDOW:g} s) {norm[final_window(log.t)].max():.3g}.")
-    if s.channel.forward_delay == 0.0 and s.channel.backward_delay == 0.0:
-        bound = theorem2_bound(s)
-        claims.append(theorem2_claim(bound, float(norm[final_window(log.t)].max()), float(norm.max())))
-    path = out / "report.md"
-    path.write_text(markdown(claims, f"Claims measured on {Path(run)}", extra))
-    return Report(claims, figures, path)
+    with _all_or_nothing(out), np.errstate(all="ignore"):
+        figures = draw_figures(log, out, fmt)
+        claims = run_claims(log, status)
+        norm = state_norm_of(log)
+        extra = (f"State norm: peak {norm.max():.3g} at t = {log.t[int(norm.argmax())]:.3g} s, "
+                 f"ultimate sup (final {ULTIMATE_WINDOW:g} s) {norm[final_window(log.t)].max():.3g}.")
+        if s.channel.forward_delay == 0.0 and s.channel.backward_delay == 0.0:
+            bound = theorem2_bound(s)
+            claims.append(theorem2_claim(bound, float(norm[final_window(log.t)].max()), float(norm.max())))
+            if status.claims_note():
+                claims = claims[:-1] + _not_applicable(claims[-1:], status.claims_note())
+        reason = status.claims_note()
+        headline = f"{reason[0].upper()}{reason[1:]}: every verdict is n/a." if reason else ""
+        path_md = write_text_atomic(out / "report.md",
+                                    markdown(claims, f"Claims measured on {Path(run)}", extra, headline))
+    return Report(claims, figures, path_md, status=status)
 
 
-def reproduce(out_dir: str | Path, fmt: Format = "png", progress: bool | None = None) -> Report:
-    """Run the paper scenario and the delay sweep; write figures, the sweep figure and report.md."""
+def _finished_logs_only(out: Path) -> None:
+    """Remove every run.mcap under out that lacks its summary and index (and its summary.json):
+    what a signal left if it landed before a run's log could be finished."""
+    from telesurg.mcapcheck import inspect_log
+
+    for log in sorted(out.glob("**/run.mcap")):
+        try:
+            complete = inspect_log(log).complete
+        except (LogError, OSError):
+            complete = False
+        if not complete:
+            log.unlink(missing_ok=True)
+            (log.parent / "summary.json").unlink(missing_ok=True)
+
+
+def reproduce(out_dir: str | Path, fmt: Format = "png", progress: bool | None = None,
+              phase: Callable[[str], None] | None = None) -> Report:
+    """Run the paper scenario and the delay sweep; write figures, the sweep figure and report.md.
+
+    ``phase`` is told what is being done ("running paper", "drawing figures", ...), for a message if
+    it is interrupted. If anything raises (Ctrl-C, SIGTERM included), the report files written so far
+    are removed, and so is any run.mcap left unfinished; finished run logs stay.
+    """
     from telesurg.runner import simulate
     from telesurg.scenario import load_scenario
 
+    tell = phase or (lambda what: None)
     out = Path(out_dir)
     paper_dir = out / "paper"
-    result = simulate(Scenario(), paper_dir, progress=progress)
-    if result.status != "ok":
-        raise RuntimeError(f"the paper scenario did not finish: {result.message}")
-    log = read_state_log(paper_dir)
-    figures = draw_figures(log, out, fmt)
-    claims = run_claims(log)
 
-    points, curves = [], {}
-    for delay in SWEEP_DELAYS:
-        run_dir = out / "sweep" / f"delay_{delay:g}"
-        scenario = load_scenario(None, [f"channel.forward_delay={delay}", f"channel.backward_delay={delay}"])
-        r = simulate(scenario, run_dir, progress=progress)
-        swept = read_state_log(run_dir)
-        norm = state_norm_of(swept)
-        ultimate = float(norm[final_window(swept.t)].max())
-        points.append(SweepPoint(delay, r.status, float(norm.max()), ultimate))
-        curves[delay] = (swept.t, norm)
-    claims.append(theorem1_claim(points))
-    figures.append(draw_delay_sweep(curves, {p.delay: p.ultimate for p in points},
-                                    out / f"theorem1_delay_sweep.{fmt}"))
+    def run(scenario: Scenario, run_dir: Path):
+        tell(f"running {run_dir.relative_to(out)}")
+        remove_stale(run_dir, RUN_DERIVED, report_files())
+        return simulate(scenario, run_dir, progress=progress)
 
-    no_delay = next(p for p in points if p.delay == 0.0)
-    bound = theorem2_bound(load_scenario(None, ["channel.forward_delay=0", "channel.backward_delay=0"]))
-    claims.append(theorem2_claim(bound, no_delay.ultimate, no_delay.peak))
+    try:
+        with _all_or_nothing(out):
+            result = run(Scenario(), paper_dir)
+            if result.status != "ok":
+                raise RuntimeError(f"the paper scenario did not finish: {result.message}")
+            log = read_state_log(paper_dir)
+            tell("drawing the paper run's figures")
+            figures = draw_figures(log, out, fmt)
+            claims = run_claims(log)
 
-    sweep_table = ["## Theorem 1: measured ultimate bound over the delay sweep", "",
-                   "| delay (s, both ways) | status | peak state norm | ultimate sup (final 5 s) |",
-                   "|---|---|---|---|"]
-    sweep_table += [f"| {p.delay:g} | {p.status} | {p.peak:.4g} | {p.ultimate:.4g} |" for p in points]
-    sweep_table += ["", f"![Theorem 1 delay sweep](theorem1_delay_sweep.{fmt})", "",
-                    "## Figures", ""]
-    sweep_table += [f"- [{title}]({name}.{fmt})" for name, title in FIGURES.items()]
-    sweep_table += ["", "## Theorem 2: the numbers behind the bound", "", "```",
-                    json.dumps(bound.__dict__, indent=2), "```"]
-    path = out / "report.md"
-    path.write_text(markdown(claims, "Reproduction of the seed paper's Section 6",
-                             "\n".join(sweep_table)))
+            points, curves = [], {}
+            for delay in SWEEP_DELAYS:
+                run_dir = out / "sweep" / f"delay_{delay:g}"
+                scenario = load_scenario(None, [f"channel.forward_delay={delay}",
+                                                f"channel.backward_delay={delay}"])
+                r = run(scenario, run_dir)
+                swept = read_state_log(run_dir)
+                norm = state_norm_of(swept)
+                ultimate = float(norm[final_window(swept.t)].max())
+                points.append(SweepPoint(delay, r.status, float(norm.max()), ultimate))
+                curves[delay] = (swept.t, norm)
+            claims.append(theorem1_claim(points))
+            tell("drawing the delay sweep figure")
+            figures.append(draw_delay_sweep(curves, {p.delay: p.ultimate for p in points},
+                                            out / f"theorem1_delay_sweep.{fmt}"))
+
+            no_delay = next(p for p in points if p.delay == 0.0)
+            bound = theorem2_bound(load_scenario(None, ["channel.forward_delay=0",
+                                                        "channel.backward_delay=0"]))
+            claims.append(theorem2_claim(bound, no_delay.ultimate, no_delay.peak))
+
+            sweep_table = ["## Theorem 1: measured ultimate bound over the delay sweep", "",
+                           "| delay (s, both ways) | status | peak state norm | ultimate sup (final 5 s) |",
+                           "|---|---|---|---|"]
+            sweep_table += [f"| {p.delay:g} | {p.status} | {p.peak:.4g} | {p.ultimate:.4g} |" for p in points]
+            sweep_table += ["", f"![Theorem 1 delay sweep](theorem1_delay_sweep.{fmt})", "",
+                            "## Figures", ""]
+            sweep_table += [f"- [{title}]({name}.{fmt})" for name, title in FIGURES.items()]
+            sweep_table += ["", "## Theorem 2: the numbers behind the bound", "", "```",
+                            json.dumps(bound.__dict__, indent=2), "```"]
+            tell("writing report.md")
+            path = write_text_atomic(out / "report.md", markdown(
+                claims, "Reproduction of the seed paper's Section 6", "\n".join(sweep_table)))
+    except BaseException:
+        _finished_logs_only(out)
+        raise
     return Report(claims, figures, path, {"sweep": points, "bound": bound})
