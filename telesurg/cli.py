@@ -1,21 +1,37 @@
 """Command line: ``telesurg run [SCENARIO.toml] [--set section.key=value ...] [--out DIR]``.
 
-Exit status: 0 done, 1 the run diverged or failed (its log stays readable),
-2 bad input (one line naming the key and what is allowed; nothing runs),
-128 + the signal's number (130 SIGINT, 143 SIGTERM) when a signal stopped the
-run (its log is finished first).
+Exit status, for every command: 0 done, 1 the run diverged or the work
+failed (one line says so; a run's log stays readable), 2 bad input or a bad
+output path (one line naming it; nothing runs), 128 + the signal's number (130
+SIGINT, 143 SIGTERM) when a signal stopped it (one line; no half-written file
+is left under its final name), 141 when stdout was closed early (``| head``),
+quietly. A bare ``telesurg`` prints the usage and the commands, exit 2.
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
 import math
+import os
 import signal
 import sys
 from pathlib import Path
 
 from telesurg import __version__
+from telesurg.outputs import (
+    RUN_DERIVED,
+    OutputError,
+    check_output_dir,
+    check_output_file,
+    exit_status,
+    file_state,
+    one_line,
+    remove_stale,
+    signal_name,
+    signals_raise,
+)
+
+BROKEN_PIPE_STATUS = 141  # 128 + SIGPIPE, what a shell reports for a writer whose reader went away
 
 
 class _Parser(argparse.ArgumentParser):
@@ -26,7 +42,8 @@ class _Parser(argparse.ArgumentParser):
 def _parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="telesurg", description="MuJoCo testbed for bilateral tele-surgery.")
     parser.add_argument("--version", action="version", version=f"telesurg {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser,
+                                title="commands (telesurg COMMAND --help for each)")
     run = sub.add_parser("run", help="run a scenario headless and log it to MCAP",
                          description="Run a scenario (default: the paper's Section 5) headless.")
     run.add_argument("scenario", nargs="?", help="scenario TOML file (default: the paper's)")
@@ -54,6 +71,8 @@ def _parser() -> argparse.ArgumentParser:
     show = sub.add_parser("scenario", help="print a resolved scenario as TOML",
                           description="Print the resolved scenario (defaults, file, overrides) as TOML.")
     show.add_argument("scenario", nargs="?", help="scenario TOML file (default: the paper's)")
+    show.add_argument("--from", dest="from_log", metavar="RUN.mcap",
+                      help="print the scenario a log was made with (a run directory or .mcap file)")
     show.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE")
     show.add_argument("--reference", action="store_true", help="print the key reference table instead")
     bar = run.add_mutually_exclusive_group()
@@ -75,7 +94,7 @@ def _parser() -> argparse.ArgumentParser:
                            description="Replay a run's logged pose in the model attached to its log and "
                                        "render it offscreen (EGL, else OSMesa) to an H.264 MP4.")
     video.add_argument("run", help="run directory or .mcap file")
-    video.add_argument("--out", help="output video (default: video.mp4 next to the log)")
+    video.add_argument("--out", help="output video, an .mp4 file (default: video.mp4 next to the log)")
     video.add_argument("--fps", type=float, default=30.0, help="video frames per second (default 30)")
     video.add_argument("--width", type=int, default=1280, help="pixels (default 1280)")
     video.add_argument("--height", type=int, default=720, help="pixels (default 720)")
@@ -90,13 +109,29 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _fail(message: str, status: int) -> int:
-    print(f"telesurg: {message}", file=sys.stderr)
+    """Say what went wrong in one line on stderr (long values cut) and return the exit status."""
+    print(f"telesurg: {one_line(message)}", file=sys.stderr)
     return status
 
 
-def _log_note(out: Path) -> str:
+def _remove_stale_note(out: Path, before: tuple | None) -> None:
+    """After a run rewrote out/run.mcap: remove what was derived from the earlier log, and say so."""
+    if file_state(out / "run.mcap") == before:
+        return  # the earlier log (if any) is untouched: so is what was made from it
+    if not any(os.path.lexists(out / name) for name in RUN_DERIVED) and not any(out.glob("*.partial")):
+        return
+    from telesurg.report import report_files
+
+    removed = remove_stale(out, RUN_DERIVED, report_files())
+    tops = sorted({name.split("/")[0] + ("/" if "/" in name else "") for name in removed})
+    if tops:
+        print(f"removed what the earlier run in {out} left, now stale: {', '.join(tops)}", flush=True)
+
+
+def _log_note(out: Path, before: tuple | None = None) -> str:
     log = out / "run.mcap"
-    return f"; log up to then: {log}" if log.is_file() else "; no log was written"
+    written = log.is_file() and file_state(log) != before
+    return f"; log up to then: {log}" if written else "; no log was written"
 
 
 def _run_options_error(args: argparse.Namespace) -> str | None:
@@ -109,23 +144,6 @@ def _run_options_error(args: argparse.Namespace) -> str | None:
     if args.realtime is not None and not (math.isfinite(args.realtime) and args.realtime > 0):
         return f"--realtime {args.realtime:g}: must be a finite number > 0 (sim s per wall s)"
     return None
-
-
-@contextlib.contextmanager
-def _signals_raise(make_exception):
-    """SIGINT and SIGTERM raise make_exception(signum) once; later ones are ignored while it cleans up."""
-
-    def stop(signum: int, frame: object) -> None:
-        for s in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(s, signal.SIG_IGN)
-        raise make_exception(signum)
-
-    previous = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield
-    finally:
-        for s, handler in previous.items():
-            signal.signal(s, handler)
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -154,8 +172,10 @@ def _run(args: argparse.Namespace) -> int:
     except ScenarioError as exc:
         return _fail(f"error: {exc}", 2)
     out = Path(args.out) if args.out else Path("runs") / name
-    if out.exists() and not out.is_dir():
-        return _fail(f"error: --out {out}: exists and is not a directory", 2)
+    try:
+        check_output_dir(out)
+    except OutputError as exc:
+        return _fail(f"error: {exc}", 2)
     if args.from_log and (out / "run.mcap").resolve() == source.resolve():
         return _fail(f"error: --out {out}: would overwrite the log given to --from", 2)
 
@@ -164,21 +184,28 @@ def _run(args: argparse.Namespace) -> int:
     def notify(line: str) -> None:
         print(line, flush=True)
 
+    before = file_state(out / "run.mcap")
     try:
-        with _signals_raise(lambda signum: Interrupted(signal.Signals(signum).name)):
-            result = simulate(scenario, out, progress=args.progress, scene=args.scene,
-                              live_port=(8765 if args.port is None else args.port) if args.live else None,
-                              realtime=args.realtime, notify=notify)
+        with signals_raise(lambda signum: Interrupted(signal.Signals(signum).name)):
+            try:
+                result = simulate(scenario, out, progress=args.progress, scene=args.scene,
+                                  live_port=(8765 if args.port is None else args.port) if args.live else None,
+                                  realtime=args.realtime, notify=notify)
+            finally:
+                _remove_stale_note(out, before)
     except Interrupted as exc:
         where = (f"{exc.result.message}; its log is complete: {exc.result.files['log']}"
-                 if exc.result is not None else f"run interrupted by {exc.signal_name}{_log_note(out)}")
+                 if exc.result is not None
+                 else f"run interrupted by {exc.signal_name}{_log_note(out, before)}")
         return _fail(where, 128 + getattr(signal, exc.signal_name, signal.SIGINT))
-    except KeyboardInterrupt:
-        return _fail(f"run interrupted{_log_note(out)}", 130)
+    except KeyboardInterrupt as exc:
+        return _fail(f"run interrupted by {signal_name(exc)}{_log_note(out, before)}", exit_status(exc))
     except LiveViewError as exc:
         return _fail(str(exc), 1)
+    except BrokenPipeError:
+        raise
     except Exception as exc:  # a bug or a broken model: say so in one line, keep the log
-        return _fail(f"run failed: {type(exc).__name__}: {exc}{_log_note(out)}", 1)
+        return _fail(f"run failed: {type(exc).__name__}: {exc}{_log_note(out, before)}", 1)
     summary = result.summary()
     if result.status != "ok":
         return _fail(f"{result.message}; log up to then: {result.files['log']}", 1)
@@ -198,33 +225,86 @@ def _scenario(args: argparse.Namespace) -> int:
     from telesurg.scenario import ScenarioError, load_scenario, reference_table
 
     if args.reference:
+        if args.scenario or args.from_log or args.overrides:
+            return _fail("error: --reference prints the key table alone; drop the other arguments", 2)
         print(reference_table())
         return 0
+    if args.from_log and args.scenario:
+        return _fail("error: give a scenario file or --from RUN.mcap, not both", 2)
     try:
-        print(load_scenario(args.scenario, args.overrides).to_toml(), end="")
+        if args.from_log:
+            from telesurg.mcapcheck import logged_scenario
+            from telesurg.mcaplog import LogError
+
+            try:
+                scenario = logged_scenario(args.from_log, args.overrides)
+            except LogError as exc:
+                return _fail(f"error: --from: {exc}", 2)
+        else:
+            scenario = load_scenario(args.scenario, args.overrides)
     except ScenarioError as exc:
         return _fail(f"error: {exc}", 2)
+    print(scenario.to_toml(), end="")
     return 0
 
 
 def _report(args: argparse.Namespace) -> int:
     from telesurg.mcaplog import LogError, resolve_log_path
-    from telesurg.report import report_run
 
     try:
         log_path = resolve_log_path(args.run)
-        out = Path(args.out) if args.out else log_path.parent / "report"
-        result = report_run(log_path, out, args.format)
     except LogError as exc:
         return _fail(f"error: {exc}", 2)
+    out = Path(args.out) if args.out else log_path.parent / "report"
+    try:
+        check_output_dir(out)
+    except OutputError as exc:
+        return _fail(f"error: {exc}", 2)
+    from telesurg.report import report_run
+
+    try:
+        with signals_raise():
+            result = report_run(log_path, out, args.format)
+    except LogError as exc:
+        return _fail(f"error: {exc}", 2)
+    except KeyboardInterrupt as exc:
+        return _fail(f"report interrupted by {signal_name(exc)}; no report was written to {out}",
+                     exit_status(exc))
+    except BrokenPipeError:
+        raise
+    except Exception as exc:  # a log the figures cannot be drawn from, a full disk, a bug: one line
+        return _fail(f"report failed: {type(exc).__name__}: {exc}; no report was written to {out}", 1)
     print(f"wrote {len(result.figures)} figures and {result.markdown_path}")
+    if result.status is not None and result.status.claims_note():
+        print(f"note: {result.status.claims_note()}: every verdict is n/a")
     return 0
 
 
 def _reproduce(args: argparse.Namespace) -> int:
+    out = Path(args.out)
+    try:
+        check_output_dir(out)
+    except OutputError as exc:
+        return _fail(f"error: {exc}", 2)
     from telesurg.report import reproduce
+    from telesurg.runner import Interrupted
 
-    result = reproduce(args.out, args.format, progress=None)
+    doing = ["starting"]
+
+    def phase(what: str) -> None:
+        doing[0] = what
+
+    try:
+        with signals_raise(lambda signum: Interrupted(signal.Signals(signum).name)):
+            result = reproduce(out, args.format, progress=None, phase=phase)
+    except KeyboardInterrupt as exc:
+        return _fail(f"reproduce interrupted by {signal_name(exc)} while {doing[0]}; no report was "
+                     f"written (finished run logs are kept under {out})", exit_status(exc))
+    except BrokenPipeError:
+        raise
+    except Exception as exc:
+        return _fail(f"reproduce failed while {doing[0]}: {type(exc).__name__}: {exc}; "
+                     "no report was written", 1)
     for claim in result.claims:
         print(f"{claim.verdict:8s} {claim.claim}: {claim.measured}")
     print(f"wrote {len(result.figures)} figures and {result.markdown_path}")
@@ -232,7 +312,7 @@ def _reproduce(args: argparse.Namespace) -> int:
 
 
 def _check(args: argparse.Namespace) -> int:
-    from telesurg.mcapcheck import format_report, inspect_log, recover_log
+    from telesurg.mcapcheck import format_report, inspect_log, recover_log, verdict
     from telesurg.mcaplog import LogError, resolve_log_path
 
     try:
@@ -246,18 +326,31 @@ def _check(args: argparse.Namespace) -> int:
             return _fail(f"error: --recover {out}: must be a file path in an existing directory", 2)
         if out.resolve() == path.resolve():
             return _fail(f"error: --recover {out}: would overwrite the log being recovered", 2)
+        try:
+            check_output_file(out, "--recover")
+        except OutputError as exc:
+            return _fail(f"error: {exc}", 2)
     try:
-        report = inspect_log(path)
-        print(format_report(report))
-        if out is not None:
-            if not sum(t.messages for t in report.topics.values()):
-                return _fail(f"nothing to recover: {path} holds no whole message", 1)
-            copy = recover_log(path, out)
-            print(f"recovered {copy.messages:,} messages into {out} (complete: {str(copy.complete).lower()})")
-            return 0
+        with signals_raise():
+            report = inspect_log(path)
+            print(format_report(report), flush=True)
+            if out is not None:
+                if not report.messages:
+                    return _fail(f"nothing to recover: {path} holds no whole message", 1)
+                copy = recover_log(path, out)
+                print(f"recovered {copy.messages:,} messages into {out} "
+                      f"(complete: {str(copy.complete).lower()})")
+                return 0
+    except KeyboardInterrupt as exc:
+        return _fail(f"check interrupted by {signal_name(exc)}" + (f"; {out} was not written" if out else ""),
+                     exit_status(exc))
+    except BrokenPipeError:
+        raise
     except (LogError, OSError) as exc:
         return _fail(f"check failed: {exc}", 1)
-    return 0 if report.complete else 1
+    if report.complete:
+        return 0
+    return _fail(verdict(report), 1)
 
 
 def _select_gl() -> int | None:
@@ -273,24 +366,16 @@ def _select_gl() -> int | None:
     return None
 
 
-class _RenderInterrupted(BaseException):
-    """SIGINT or SIGTERM during a render (a BaseException, like KeyboardInterrupt)."""
-
-    def __init__(self, signum: int) -> None:
-        super().__init__(signal.Signals(signum).name)
-        self.signum = signum
-
-
 def _render_video(run: str, out: str | None, options: dict | None, progress: bool | None) -> int:
     """Render a log to MP4 (telesurg.render); ``options`` are VideoSettings fields, None the defaults.
 
     SIGINT and SIGTERM stop it like Ctrl-C: the partial file is removed, exit 128 + the signal.
     """
     try:
-        with _signals_raise(_RenderInterrupted):
+        with signals_raise():
             return _render_video_now(run, out, options, progress)
-    except _RenderInterrupted as exc:
-        return _fail(f"render interrupted by {exc}; no video was written", 128 + exc.signum)
+    except KeyboardInterrupt as exc:
+        return _fail(f"render interrupted by {signal_name(exc)}; no video was written", exit_status(exc))
 
 
 def _render_video_now(run: str, out: str | None, options: dict | None, progress: bool | None) -> int:
@@ -298,15 +383,15 @@ def _render_video_now(run: str, out: str | None, options: dict | None, progress:
         from telesurg.mcaplog import LogError
         from telesurg.render import RenderSettingsError, VideoSettings, render_video
     except Exception as exc:
-        return _fail(f"render failed: {type(exc).__name__}: {exc}".splitlines()[0], 1)
+        return _fail(f"render failed: {type(exc).__name__}: {exc}", 1)
     try:
         result = render_video(run, out, VideoSettings(**(options or {})), progress=progress)
-    except (LogError, RenderSettingsError) as exc:
+    except (LogError, RenderSettingsError, OutputError) as exc:
         return _fail(f"error: {exc}", 2)
-    except KeyboardInterrupt:
-        return _fail("render interrupted by SIGINT; no video was written", 130)
+    except BrokenPipeError:
+        raise
     except Exception as exc:  # RenderError (GL, ffmpeg) or a bug: one line
-        return _fail(f"render failed: {type(exc).__name__}: {exc}".splitlines()[0], 1)
+        return _fail(f"render failed: {type(exc).__name__}: {exc}", 1)
     print(f"wrote {result.path} ({result.frames} frames in {result.wall_seconds:.1f} s, "
           f"{result.frames_per_second:.0f} frames/s, {result.backend})")
     return 0
@@ -314,22 +399,51 @@ def _render_video_now(run: str, out: str | None, options: dict | None, progress:
 
 def _render(args: argparse.Namespace) -> int:
     try:
-        with _signals_raise(_RenderInterrupted):  # the GL probe, before _render_video's own handler
+        with signals_raise():  # the GL probe, before _render_video's own handler
             status = _select_gl()
-    except _RenderInterrupted as exc:
-        return _fail(f"render interrupted by {exc}; no video was written", 128 + exc.signum)
+    except KeyboardInterrupt as exc:
+        return _fail(f"render interrupted by {signal_name(exc)}; no video was written", exit_status(exc))
     if status is not None:
         return status
+    if args.out is not None:
+        from telesurg.render import VIDEO_SUFFIXES
+
+        try:
+            check_output_file(args.out, "--out", VIDEO_SUFFIXES)
+        except OutputError as exc:
+            return _fail(f"error: {exc}", 2)
     options = {"fps": args.fps, "width": args.width, "height": args.height, "camera": args.camera,
                "speed": args.speed}
     return _render_video(args.run, args.out, options, args.progress)
 
 
+COMMANDS = {"run": _run, "scenario": _scenario, "check": _check, "report": _report,
+            "reproduce": _reproduce, "render": _render}
+
+
+def _quiet_stdout() -> None:
+    """Point stdout at /dev/null, so the interpreter's last flush does not fail on the closed pipe."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):  # not a real file (tests capture stdout)
+        pass
+
+
 def main(argv: list[str] | None = None) -> int:
-    args = _parser().parse_args(argv)
-    commands = {"run": _run, "scenario": _scenario, "check": _check, "report": _report,
-                "reproduce": _reproduce, "render": _render}
-    return commands[args.command](args)
+    parser = _parser()
+    args = parser.parse_args(argv)
+    if args.command is None:  # a bare `telesurg`: what it can do
+        sys.stderr.write(parser.format_help())
+        return 2
+    try:
+        status = COMMANDS[args.command](args)
+        sys.stdout.flush()
+    except BrokenPipeError:  # `telesurg ... | head`: the reader has what it wanted
+        _quiet_stdout()
+        return BROKEN_PIPE_STATUS
+    return status
 
 
 if __name__ == "__main__":
