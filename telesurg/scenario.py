@@ -240,8 +240,9 @@ def _build_section(name: str, base: Any, values: Any) -> Any:
 
 
 def _check_whole_steps(key: str, seconds: float, timestep: float) -> None:
-    n = round(seconds / timestep)
-    if abs(n * timestep - seconds) > DELAY_TOLERANCE:
+    steps = seconds / timestep
+    n = round(steps) if math.isfinite(steps) else 0  # a subnormal rate's period overflows to inf
+    if not math.isfinite(steps) or abs(n * timestep - seconds) > DELAY_TOLERANCE:
         raise ScenarioError(
             f"{key} = {seconds!r}: must be a whole number of timesteps "
             f"({timestep!r} s) to within {DELAY_TOLERANCE:g} s")
