@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 import os
+import signal
 import subprocess
 import sys
 import tempfile
@@ -240,12 +241,23 @@ class _Encoder:
                    "-s", f"{width}x{height}", "-pix_fmt", "rgb24", "-r", str(rate), "-i", "-", "-an",
                    "-vcodec", "libx264", "-pix_fmt", "yuv420p", "-v", "error", *X264_OPTIONS, str(path)]
         self._log = tempfile.TemporaryFile()
+        self._process = None
+        # SIGINT and SIGTERM wait while ffmpeg starts: a signal inside Popen could leave it running,
+        # out of reach, to write the partial file after telesurg removed it. One that came meanwhile
+        # stops ffmpeg before it is let through (its handler may raise before __exit__ can).
+        stops = {signal.SIGINT, signal.SIGTERM}
+        held = signal.pthread_sigmask(signal.SIG_BLOCK, stops)
         try:
             self._process = subprocess.Popen(command, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
                                              stderr=self._log, start_new_session=True)
         except OSError as exc:
             self._log.close()
             raise RenderError(f"cannot start ffmpeg: {exc}") from None
+        finally:
+            if self._process is not None and stops & signal.sigpending():
+                self._process.kill()
+                self._process.wait()
+            signal.pthread_sigmask(signal.SIG_SETMASK, held)
 
     def write(self, frame: np.ndarray) -> None:
         try:
