@@ -21,9 +21,7 @@ GL backend is chosen.
 from __future__ import annotations
 
 import contextlib
-import errno
 import os
-import shutil
 import signal
 import tempfile
 from collections.abc import Callable, Iterable, Iterator
@@ -276,11 +274,3 @@ def one_line(message: str, limit: int = MESSAGE_LIMIT) -> str:
     if len(text) > limit:
         text = f"{text[:limit * 3 // 4]} ... {text[-limit // 5:]} ({len(text):,} characters)"
     return text
-
-
-def is_broken_pipe(exc: BaseException) -> bool:
-    return isinstance(exc, BrokenPipeError) or (isinstance(exc, OSError) and exc.errno == errno.EPIPE)
-
-
-def rmtree_quietly(path: str | Path) -> None:
-    shutil.rmtree(path, ignore_errors=True)
