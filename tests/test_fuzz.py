@@ -372,7 +372,7 @@ def test_report_on_any_bytes(tiny_log, given_input):
     command_on(tiny_log, "report", given_input)
 
 
-@settings(FUZZ, max_examples=12)
+@settings(FUZZ, max_examples=8)  # each readable one draws 8 figures, about a second
 @given(DAMAGE)
 def test_report_on_damaged_logs(tiny_log, given_input):
     command_on(tiny_log, "report", given_input)
