@@ -38,6 +38,11 @@ def shown(value: Any) -> str:
     return text
 
 
+def name_shown(text: str) -> str:
+    """A section or key name for a message: as written if short and printable, else shortened."""
+    return text if len(text) <= 60 and text.isprintable() else shown(text)
+
+
 def spec(default: Any, unit: str = "", *, gt: float | None = None, ge: float | None = None,
          le: float | None = None, lt: float | None = None, length: int | None = None, doc: str = "",
          check: Callable[[str, Any], None] | None = None, min_length: int = 0,
@@ -94,7 +99,10 @@ def describe_bounds(meta: Mapping[str, Any]) -> str:
 def _number(key: str, value: Any, meta: Mapping[str, Any], what: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ConfigError(f"{key}: expected {what}, got {shown(value)}")
-    v = float(value)
+    try:
+        v = float(value)
+    except OverflowError:  # an integer past the float range
+        v = math.inf
     if v != v and meta.get("nan_ok"):
         return v
     ok = math.isfinite(v)
@@ -192,7 +200,8 @@ def build(cls: type, values: Any, prefix: str, base: Any = None) -> Any:
     for key, value in values.items():
         f = by_key.get(key)
         if f is None:
-            raise ConfigError(f"{prefix}.{key}: unknown key; allowed keys are {', '.join(by_key)}")
+            raise ConfigError(f"{prefix}.{name_shown(str(key))}: unknown key; allowed keys are "
+                              f"{', '.join(by_key)}")
         name = f"{prefix}.{key}"
         typed = coerce(name, value, hints[f.name], f.metadata, getattr(base, f.name))
         if f.metadata.get("check") is not None:

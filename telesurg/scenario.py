@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
-from telesurg.config import ConfigError, build, plain, shown, spec, to_dict
+from telesurg.config import ConfigError, build, name_shown, plain, shown, spec, to_dict
 from telesurg.config import reference_rows as config_rows
 from telesurg.control import LAWS
 from telesurg.control import passive_pd as passive_pd_law
@@ -273,8 +273,9 @@ def _toml_table(lines: list[str], name: str, values: Mapping[str, Any]) -> None:
 
 
 def _check_whole_steps(key: str, seconds: float, timestep: float) -> None:
-    n = round(seconds / timestep)
-    if abs(n * timestep - seconds) > DELAY_TOLERANCE:
+    steps = seconds / timestep
+    n = round(steps) if math.isfinite(steps) else 0  # a subnormal rate's period overflows to inf
+    if not math.isfinite(steps) or abs(n * timestep - seconds) > DELAY_TOLERANCE:
         raise ScenarioError(
             f"{key} = {seconds!r}: must be a whole number of timesteps "
             f"({timestep!r} s) to within {DELAY_TOLERANCE:g} s")
@@ -384,7 +385,8 @@ def scenario_from_dict(data: Mapping[str, Any]) -> Scenario:
     changes = {}
     for name, values in data.items():
         if name not in SECTIONS:
-            raise ScenarioError(f"[{name}]: unknown section; allowed sections are {', '.join(SECTIONS)}")
+            raise ScenarioError(f"[{name_shown(str(name))}]: unknown section; allowed sections are "
+                                f"{', '.join(SECTIONS)}")
         if name == "channel" and isinstance(values, Mapping):
             values = apply_preset(dict(values))
         changes[name] = build(type(getattr(base, name)), values, name, base=getattr(base, name))
@@ -401,7 +403,7 @@ def parse_override(text: str) -> tuple[list[str], Any]:
         raise ScenarioError(f"--set {shown(text)}: expected section.key=value, e.g. channel.forward_delay=0.5")
     try:
         value = tomllib.loads(f"v = {raw.strip()}")["v"]
-    except tomllib.TOMLDecodeError:
+    except (tomllib.TOMLDecodeError, ValueError, RecursionError):  # not TOML: a bare string
         value = raw.strip()
     return path, value
 
@@ -414,24 +416,68 @@ def with_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any]
         for i, part in enumerate(path[:-1]):
             table = table.setdefault(part, {})
             if not isinstance(table, dict):
-                raise ScenarioError(f"[{'.'.join(path[:i + 1])}]: expected a table of keys, got {shown(table)}")
+                raise ScenarioError(f"[{name_shown('.'.join(path[:i + 1]))}]: expected a table of keys, "
+                                    f"got {shown(table)}")
         table[path[-1]] = value
     return data
 
 
-def read_scenario_file(path: str | Path) -> dict[str, Any]:
-    """TOML data of a scenario file, with trace files embedded; ScenarioError in one line."""
-    p = Path(path)
+MAX_SCENARIO_BYTES = 1 << 20  # a scenario file is a few kB; anything past 1 MiB is not one
+_MCAP_MAGIC = b"\x89MCAP"
+
+
+def _read_scenario_text(p: Path) -> str:
+    """The text of a scenario file; ScenarioError (one line) for anything that is not a readable one.
+
+    Refuses what is not a regular file before opening it (a FIFO would block,
+    /dev/zero never end), and an MCAP log with a hint to use --from. A UTF-8
+    byte order mark is accepted and dropped.
+    """
+    import os
+    import stat
+
     try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
+        info = os.stat(p)
+        if stat.S_ISDIR(info.st_mode):
+            raise ScenarioError(f"{p}: is a directory, expected a .toml scenario file")
+        if not stat.S_ISREG(info.st_mode):
+            kind = ("a FIFO" if stat.S_ISFIFO(info.st_mode) else "a socket" if stat.S_ISSOCK(info.st_mode)
+                    else "a device" if stat.S_ISCHR(info.st_mode) or stat.S_ISBLK(info.st_mode)
+                    else "not a regular file")
+            raise ScenarioError(f"{p}: is {kind}, expected a .toml scenario file")
+        if info.st_size > MAX_SCENARIO_BYTES:
+            raise ScenarioError(f"{p}: {info.st_size:,} bytes, too large for a scenario file "
+                                f"(at most {MAX_SCENARIO_BYTES:,})")
+        with open(p, "rb") as f:
+            raw = f.read(MAX_SCENARIO_BYTES + 1)
     except FileNotFoundError:
         raise ScenarioError(f"{p}: no such scenario file") from None
-    except IsADirectoryError:
-        raise ScenarioError(f"{p}: is a directory, expected a .toml scenario file") from None
-    except UnicodeDecodeError:
-        raise ScenarioError(f"{p}: not a UTF-8 text file") from None
+    except OSError as exc:  # ELOOP, EACCES, ENAMETOOLONG, EISDIR, ...
+        raise ScenarioError(f"{p}: cannot read it ({exc.strerror or type(exc).__name__})") from None
+    if raw.startswith(_MCAP_MAGIC):
+        raise ScenarioError(f"{p}: is an MCAP log, not a scenario file; to use the scenario it was "
+                            f"run with, give --from {p}")
+    if raw.startswith((b"\xff\xfe", b"\xfe\xff")):
+        raise ScenarioError(f"{p}: is UTF-16 text (it starts with a UTF-16 byte order mark); "
+                            "save it as UTF-8")
+    try:
+        return raw.decode("utf-8-sig")  # drops a UTF-8 byte order mark
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{p}: not a UTF-8 text file (byte {exc.start} is not UTF-8)") from None
+
+
+def read_scenario_file(path: str | Path) -> dict[str, Any]:
+    """TOML data of a scenario file, with trace files embedded; ScenarioError in one line."""
+    from telesurg.outputs import short_text
+
+    p = Path(path)
+    text = _read_scenario_text(p)
+    try:
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{p}: malformed TOML: {exc}") from None
+        raise ScenarioError(f"{p}: malformed TOML: {short_text(str(exc), 200)}") from None
+    except (ValueError, RecursionError) as exc:  # a 5000-digit integer, thousands of nested arrays
+        raise ScenarioError(f"{p}: malformed TOML: {short_text(str(exc) or type(exc).__name__, 200)}") from None
     if isinstance(data.get("channel"), dict):
         data["channel"] = embed_traces(data["channel"], p.parent)
     return data
