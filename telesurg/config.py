@@ -22,20 +22,15 @@ from collections.abc import Callable, Mapping
 from dataclasses import field
 from typing import Any, Literal, get_args, get_origin, get_type_hints
 
-#: Values longer than this are shortened in error messages.
-MAX_SHOWN = 80
-
-
 class ConfigError(ValueError):
     """Bad input: the message names the key and what is allowed."""
 
 
 def shown(value: Any) -> str:
-    """repr(value), shortened to MAX_SHOWN characters for a one-line message."""
-    text = repr(value)
-    if len(text) > MAX_SHOWN:
-        text = f"{text[:MAX_SHOWN - 20]}...({len(text)} characters)"
-    return text
+    """repr(value), shortened for a one-line message (telesurg.outputs.short)."""
+    from telesurg.outputs import short
+
+    return short(value)
 
 
 def name_shown(text: str) -> str:

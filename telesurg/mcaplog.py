@@ -296,12 +296,14 @@ def read_state_log(run: str | Path) -> StateLog:
     return StateLog(np.asarray(times), fields, metadata, attachments)
 
 
-#: Every field of /telesurg/state as read_state_log flattens it ("master.q", ...).
+#: The fields every /telesurg/state message has had, as read_state_log flattens them ("master.q", ...);
+#: later additions (forward_age, ...) are read when present, so older logs still read.
 _STATE_FIELDS = tuple(
     f"{name}.{key}" if sub else name
-    for name, spec in STATE_SCHEMA["properties"].items() if name != "t"
+    for name, spec in STATE_SCHEMA["properties"].items()
+    if name in ("master", "slave", "operator_force", "tissue_force", "sync_error")
     for sub in [spec.get("type") == "object"]
-    for key in (spec["properties"] if sub else [None]))
+    for key in (spec["required"] if sub else [None]))
 
 
 @dataclass(frozen=True)

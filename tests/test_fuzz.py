@@ -35,7 +35,8 @@ from telesurg.scenario import Scenario, ScenarioError, load_scenario, reference_
 FUZZ = settings(derandomize=True, database=None, deadline=None, print_blob=False,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
-DEFAULTS = {(section, key): json.loads(default) for section, key, default, *_ in reference_rows()}
+DEFAULTS = {(section, key): None if default == "derived" else json.loads(default)
+            for section, key, default, *_ in reference_rows()}
 KEYS = list(DEFAULTS)
 SECTIONS = sorted({section for section, _ in KEYS})
 
@@ -91,11 +92,21 @@ KEY_NAMES = st.one_of(st.sampled_from(KEYS), st.sampled_from(KEYS), st.sampled_f
 
 def _near(default):
     """Values a user might write for a key whose default is this: the default, scaled, as an int."""
+    if default is None:  # derived from other keys
+        return NUMBERS
     if isinstance(default, list):
+        if not default:
+            return st.lists(NUMBERS, max_size=3)
         return st.lists(st.one_of(st.sampled_from(default), NUMBERS), min_size=len(default),
                         max_size=len(default))
+    if isinstance(default, dict):  # a free-form parameter table
+        return VALUES
+    if isinstance(default, bool):
+        return st.booleans()
     if isinstance(default, str):
-        return st.sampled_from(["euler", "rk4", "implicit", "implicitfast", "attached", "unilateral"])
+        return st.sampled_from(["euler", "rk4", "implicit", "implicitfast", "attached", "unilateral", "pd",
+                                "wave", "passive_pd", "satellite", "fractional", "cardiac", "waypoints",
+                                "python", "mod:Class", "no.such.module:Thing"])
     return st.one_of(st.just(default), st.sampled_from([0.5, 2.0, 10.0, 0.1]).map(lambda k: default * k),
                      st.just(int(default)))
 
