@@ -12,8 +12,9 @@ live WebSocket server on that context carry the same messages):
     /telesurg/events      foxglove.Log              run start and end, contact made or lost, divergence
 
 Frames are MuJoCo body names (``world``, ``master/link1``, ...); log_time and
-every timestamp are sim time. Arrows: F_h at the master tip, F_e (the slave
-tip's push on the tissue) at the slave tip, FORCE_SCALE metres per newton.
+every timestamp are sim time. Arrows, as in the video (:mod:`telesurg.force_arrows`):
+the force acting on each tip, F_h on the master tip (green) and -F_e, the
+tissue's push back, on the slave tip (blue), FORCE_SCALE metres per newton.
 """
 
 from __future__ import annotations
@@ -46,6 +47,13 @@ from foxglove.messages import (
     Vector3,
 )
 
+from telesurg.force_arrows import (
+    FORCE_SCALE,
+    OPERATOR_FORCE_COLOUR,
+    TISSUE_FORCE_COLOUR,
+    arrow_segment,
+    tip_forces,
+)
 from telesurg.loop import Sample
 from telesurg.model import SIDES, Plant
 from telesurg.scenario import Scenario
@@ -56,13 +64,15 @@ SCENE_TOPIC = "/telesurg/scene"
 EVENTS_TOPIC = "/telesurg/events"
 WORLD_FRAME = "world"
 
-FORCE_SCALE = 0.01  # m of arrow per N of force
 MODEL_PERIOD = 1.0  # s of sim time between two /telesurg/model messages
 SIDE_COLOURS = {"master": (0.25, 0.55, 1.0, 0.45), "slave": (1.0, 0.55, 0.1, 0.45)}
-OPERATOR_FORCE_COLOUR = (0.2, 0.85, 0.3, 1.0)
-TISSUE_FORCE_COLOUR = (0.95, 0.2, 0.2, 1.0)
 COMMAND_COLOUR = (0.85, 0.3, 0.95, 0.8)
 LABEL_COLOUR = (1.0, 1.0, 1.0, 1.0)
+# Thicker than the 3D panel's frame axes (which are red, green and blue too), so a force arrow is
+# not mistaken for an axis; a 5 N force is still a visible 5 cm arrow with a 1.75 cm head.
+ARROW_SHAFT_DIAMETER = 0.02  # m
+ARROW_HEAD_DIAMETER = 0.05  # m
+ARROW_HEAD_LENGTH = 0.05  # m, at most; 35% of a short arrow
 TIP_MARKER_DIAMETER = 0.075  # m, translucent, around the tip geom
 DEFAULT_GEOM_RGBA = (0.5, 0.5, 0.5, 1.0)  # MuJoCo's: a geom rgba other than this beats its material's
 
@@ -88,6 +98,9 @@ class FoxgloveScene:
         self._model_update = SceneUpdate(entities=list(model_entities(plant)))
         self._next_model_t = 0.0
         self._bases = {side: plant.arm(side).base for side in SIDES}
+        # Arrows start on the tip ball, on the camera side (-y) by the link's radius, like the video's.
+        self._tip_radii = {side: geom_radius(model, f"{side}/tip") for side in SIDES}
+        self._link_radii = {side: geom_radius(model, f"{side}/link2") for side in SIDES}
 
     def write(self, s: Sample) -> None:
         """Log what this step owes: contact events always, the scene every scene_every steps."""
@@ -147,12 +160,15 @@ class FoxgloveScene:
         # Where the slave is told to go: the master's tip as it arrives, T_f late,
         # drawn relative to the slave's shoulder (the arms are driven joint to joint).
         command = arm_plane_to_world(self._bases["slave"], s.remote_tip)
-        arrows = {"operator_force": (master_tip, s.operator_force, OPERATOR_FORCE_COLOUR),
-                  "tissue_force": (slave_tip, s.tissue_force, TISSUE_FORCE_COLOUR)}
-        entities = [
-            SceneEntity(timestamp=ts, frame_id=WORLD_FRAME, id=f"forces/{name}",
-                        arrows=[arrow_primitive(tail, force, colour)] if force_length(force) > 0 else [])
-            for name, (tail, force, colour) in arrows.items()]
+        on_master, on_slave = tip_forces(s.operator_force, s.tissue_force)  # F_h, -F_e
+        arrows = {"operator_force": ("master", master_tip, on_master, OPERATOR_FORCE_COLOUR),
+                  "tissue_force": ("slave", slave_tip, on_slave, TISSUE_FORCE_COLOUR)}
+        entities = []
+        for name, (side, tip, force, colour) in arrows.items():
+            segment = arrow_segment(tip, self._tip_radii[side], force, self._link_radii[side])
+            entities.append(SceneEntity(timestamp=ts, frame_id=WORLD_FRAME, id=f"forces/{name}",
+                                        arrows=[] if segment is None else [arrow_primitive(segment[0], force,
+                                                                                           colour)]))
         entities.append(SceneEntity(
             timestamp=ts, frame_id=WORLD_FRAME, id="slave/command",
             spheres=[SpherePrimitive(pose=pose(command), size=Vector3(x=0.05, y=0.05, z=0.05),
@@ -235,6 +251,12 @@ def geom_colour(model: mujoco.MjModel, g: int) -> tuple[float, float, float, flo
     return rgba
 
 
+def geom_radius(model: mujoco.MjModel, name: str) -> float:
+    """size[0] of the named geom (a sphere's or capsule's radius), 0 if the model has none."""
+    g = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, name)
+    return float(model.geom_size[g][0]) if g >= 0 else 0.0
+
+
 def body_name(model: mujoco.MjModel, body: int) -> str:
     return model.body(body).name or (WORLD_FRAME if body == 0 else f"body{body}")
 
@@ -263,10 +285,10 @@ def foxglove_quaternion(wxyz) -> Quaternion:
 def arrow_primitive(tail, force: tuple[float, float], rgba) -> ArrowPrimitive:
     """An arrow from tail along an arm-plane force (horizontal, vertical), FORCE_SCALE m/N long."""
     length = force_length(force) * FORCE_SCALE
-    head = min(0.05, 0.3 * length)
+    head = min(ARROW_HEAD_LENGTH, 0.35 * length)
     return ArrowPrimitive(pose=Pose(position=vector(tail), orientation=foxglove_quaternion(
-        arrow_quaternion(force))), shaft_length=length - head, shaft_diameter=0.012,
-        head_length=head, head_diameter=0.035, color=color(rgba))
+        arrow_quaternion(force))), shaft_length=length - head, shaft_diameter=ARROW_SHAFT_DIAMETER,
+        head_length=head, head_diameter=ARROW_HEAD_DIAMETER, color=color(rgba))
 
 
 # -- pure maths: arm plane to world, quaternions (w, x, y, z, MuJoCo's order) --

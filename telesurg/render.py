@@ -11,7 +11,8 @@ and encoded to H.264 MP4 by imageio-ffmpeg's ffmpeg.
 What a frame shows: both arms, labelled; the tissue on its stand, its surface
 beating and dented under the slave tip (the ``tissue`` height field, written
 every frame); the external force on each tip as an arrow (F_h on the master,
--F_e on the slave, FORCE_SCALE m per N); an overlay with sim time, delays and
+-F_e on the slave, FORCE_SCALE m per N, coloured as telesurg.force_arrows says,
+like the Foxglove scene); an overlay with sim time, delays and
 |sync_error|.
 
 Layout: I/O on top (render_video, the encoder), MuJoCo glue below
@@ -33,17 +34,23 @@ import imageio_ffmpeg
 import mujoco
 import numpy as np
 
+from telesurg.force_arrows import (  # noqa: F401  (FORCE_SCALE, ARROW_MIN_LENGTH: part of this module's API)
+    ARROW_MIN_LENGTH,
+    FORCE_SCALE,
+    OPERATOR_FORCE_COLOUR,
+    TISSUE_FORCE_COLOUR,
+    arrow_segment,
+    tip_forces,
+)
 from telesurg.mcaplog import LogError, read_pose_log, read_state_log, resolve_log_path
 
 DEFAULT_CAMERA = "video"  # the MJCF camera used unless --camera says otherwise
 FREE_CAMERA = "free"  # MuJoCo's free camera, framed by the MJCF's <statistic> and <global>
 FRAMING_ASPECT = 16 / 9  # cameras are framed for this; narrower frames widen fovy to keep the width
-FORCE_SCALE = 0.01  # m of arrow per N of force
 #: MuJoCo (4.0.1) draws an mjGEOM_ARROW of size[2] = |to - from| (mjv_connector) only half that long:
 #: shaft to size[2] / 3, head to size[2] / 2. Connectors are stretched by its inverse.
 ARROW_DRAWN_FRACTION = 0.5
 ARROW_WIDTH = 0.01  # m, shaft radius of a long arrow; short ones are thinner (ARROW_MIN_LENGTH..)
-ARROW_MIN_LENGTH = 0.002  # m; shorter arrows (forces under 0.2 N) are not drawn
 MAX_FPS = 240.0
 MAX_SPEED = 100.0
 MAX_SIZE = 4096  # pixels, either side
@@ -51,8 +58,6 @@ MAX_SIZE = 4096  # pixels, either side
 #: visually lossless for flat-shaded scenes.
 X264_OPTIONS = ("-preset", "veryfast", "-crf", "20", "-movflags", "+faststart", "-f", "mp4")
 
-OPERATOR_COLOUR = (0.96, 0.55, 0.12, 1.0)
-TISSUE_FORCE_COLOUR = (0.16, 0.47, 0.92, 1.0)
 LABEL_COLOUR = (0.12, 0.13, 0.16)
 TRAY_COLOUR = (0.74, 0.76, 0.79, 1.0)
 TRAY_HALF_THICKNESS = 0.012  # m
@@ -138,8 +143,9 @@ def render_video(
 
     times = frame_times(poses.t[0], poses.t[-1], settings.fps, settings.speed)
     qpos = resample(poses.t, poses.qpos, times)
-    forces_master = resample(states.t, states["operator_force"], times)
-    forces_slave = -resample(states.t, states["tissue_force"], times)  # what the slave tip feels
+    # The force on each tip (F_h, -F_e), as the Foxglove scene draws it: telesurg.force_arrows.
+    forces_master, forces_slave = tip_forces(resample(states.t, states["operator_force"], times),
+                                             resample(states.t, states["tissue_force"], times))
     sync = np.linalg.norm(resample(states.t, states["sync_error"], times), axis=1)
     delays = (scenario.channel.forward_delay, scenario.channel.backward_delay)
 
@@ -369,7 +375,7 @@ class OffscreenScene:
             self._add_stand()
         for site, radius, front, force, colour in zip(
                 self._tips, self._tip_radii, self._link_radii, (force_master, force_slave),
-                (OPERATOR_COLOUR, TISSUE_FORCE_COLOUR)):
+                (OPERATOR_FORCE_COLOUR, TISSUE_FORCE_COLOUR)):
             if site is not None:
                 self._add_arrow(arrow_segment(d.site_xpos[site], radius, force, front), colour)
         mujoco.mjr_render(self._rect, self.scene, self.context)
@@ -469,7 +475,7 @@ class OffscreenScene:
         mujoco.mjr_overlay(mujoco.mjtFont.mjFONT_NORMAL, mujoco.mjtGridPos.mjGRID_TOPLEFT, rect,
                            overlay[0], overlay[1], con)
         mujoco.mjr_overlay(mujoco.mjtFont.mjFONT_NORMAL, mujoco.mjtGridPos.mjGRID_BOTTOMRIGHT, rect,
-                           "arrows: force on each tip\norange: operator F_h\nblue: tissue -F_e",
+                           "arrows: force on each tip\ngreen: operator F_h\nblue: tissue -F_e",
                            f"{0.1 / FORCE_SCALE:g} N = 10 cm\n\n", con)
 
 
@@ -599,25 +605,6 @@ def _dome_profile(level_set: np.ndarray) -> np.ndarray:
     """sqrt(level_set) (an ellipsoid's cap), linear below RIM_BLEND and through the rim (< 0 outside)."""
     return np.where(level_set >= RIM_BLEND, np.sqrt(np.maximum(level_set, RIM_BLEND)),
                     level_set / math.sqrt(RIM_BLEND))
-
-
-def arrow_segment(tip: np.ndarray, radius: float, force: np.ndarray, front: float = 0.0,
-                  scale: float = FORCE_SCALE) -> tuple[np.ndarray, np.ndarray] | None:
-    """World (start, end) of the drawn arrow of a tip force (arm plane: horizontal, vertical -> x, z).
-
-    The arrow is parallel to the force and ``scale`` m per N long. It starts on the surface of the
-    tip ball (``radius``), on the force's side and ``front`` m towards the cameras (-y, out of the
-    arm plane): tip + sqrt(radius^2 - front^2) u - front y for the force's direction u. None when
-    shorter than ARROW_MIN_LENGTH.
-    """
-    vector = np.array([force[0], 0.0, force[1]], dtype=float) * scale
-    length = float(np.linalg.norm(vector))
-    if not length >= ARROW_MIN_LENGTH:  # also NaN
-        return None
-    front = min(front, radius)
-    start = (np.asarray(tip, dtype=float) + math.sqrt(radius ** 2 - front ** 2) * vector / length
-             - np.array([0.0, front, 0.0]))
-    return start, start + vector
 
 
 def arrow_width(length: float) -> float:

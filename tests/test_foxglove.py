@@ -241,7 +241,7 @@ def test_shipped_layout_plots_fields_the_state_log_has(beating_run):
             value = value[int(part[1:-1])] if part.startswith("[") else value[part]
         assert isinstance(value, float), path
     assert set(panels["3D!scene"]["topics"]) == {MODEL_TOPIC, SCENE_TOPIC}
-    assert panels["Log!events"]["topicToRender"] == EVENTS_TOPIC
+    assert panels["RosOut!events"]["topicToRender"] == EVENTS_TOPIC
 
 
 def test_a_busy_live_port_leaves_an_earlier_log_alone(tmp_path):
@@ -311,26 +311,49 @@ def test_foxglove_quaternion_field_order_survives_a_real_file(tmp_path):
     assert (r.x, r.y, r.z, r.w) == (0.1, -0.7, 0.5, 0.5)
 
 
-def test_force_arrows_point_along_the_logged_forces_at_scale(beating_run):
-    from telesurg.foxglove_scene import FORCE_SCALE
+def test_force_arrows_draw_the_force_on_each_tip_as_the_video_does(beating_run):
+    """F_h at the master tip, -F_e (the tissue's push) at the slave tip: telesurg.force_arrows' convention.
+
+    Each arrow is parallel to its force, FORCE_SCALE m per N, starts where the video's arrow starts
+    (the tip ball's surface, the link's radius towards the camera) and has the video's colour.
+    """
+    from telesurg import force_arrows, render
+    from telesurg.foxglove_scene import arm_plane_to_world
 
     out, scenario, messages = beating_run
     states = {m.log_time: d for _, c, m, d in messages if c.topic == STATE_TOPIC}
-    checked = 0
+    model = build_plant(scenario).model
+    bases = {side: tuple(model.body(f"{side}/link1").pos[[0, 2]]) for side in ("master", "slave")}
+    tip_radius, link_radius = model.geom("slave/tip").size[0], model.geom("slave/link2").size[0]
+    checked = {"operator_force": 0, "tissue_force": 0}
     for _, channel, message, decoded in messages:
         if channel.topic != SCENE_TOPIC:
             continue
         state = states[message.log_time]
         for entity in decoded.entities:
             key = entity.id.removeprefix("forces/")
-            if key not in ("operator_force", "tissue_force") or not entity.arrows:
+            if key not in checked or not entity.arrows:
                 continue
+            side, sign, colour = {"operator_force": ("master", 1.0, force_arrows.OPERATOR_FORCE_COLOUR),
+                                  "tissue_force": ("slave", -1.0, force_arrows.TISSUE_FORCE_COLOUR)}[key]
             arrow = entity.arrows[0]
             o = arrow.pose.orientation
             axis = rotate((o.w, o.x, o.y, o.z), (1.0, 0.0, 0.0))  # a Foxglove arrow points along +x
             length = arrow.shaft_length + arrow.head_length
-            fx, fz = state[key]
-            np.testing.assert_allclose(np.multiply(axis, length), [FORCE_SCALE * fx, 0.0, FORCE_SCALE * fz],
-                                       atol=1e-9)
-            checked += 1
-    assert checked > 100
+            force = sign * np.asarray(state[key])  # the force on the tip
+            drawn = force_arrows.FORCE_SCALE * force
+            np.testing.assert_allclose(np.multiply(axis, length), [drawn[0], 0.0, drawn[1]], atol=1e-9)
+            tip = arm_plane_to_world(bases[side], state[side]["tip"])
+            start, _ = force_arrows.arrow_segment(tip, tip_radius, force, link_radius)
+            p = arrow.pose.position
+            np.testing.assert_allclose((p.x, p.y, p.z), start, atol=1e-6)
+            c = arrow.color
+            assert (c.r, c.g, c.b, c.a) == pytest.approx(colour)
+            checked[key] += 1
+    assert min(checked.values()) > 100
+    # The video draws the same forces, in the same colours, from the same module.
+    assert render.tip_forces is force_arrows.tip_forces and render.FORCE_SCALE == force_arrows.FORCE_SCALE
+    assert (render.OPERATOR_FORCE_COLOUR, render.TISSUE_FORCE_COLOUR) == (
+        force_arrows.OPERATOR_FORCE_COLOUR, force_arrows.TISSUE_FORCE_COLOUR)
+    on_master, on_slave = force_arrows.tip_forces((1.0, 2.0), (3.0, -4.0))
+    assert on_master.tolist() == [1.0, 2.0] and on_slave.tolist() == [-3.0, 4.0]

@@ -1,0 +1,48 @@
+"""How a tip force is drawn as an arrow: one convention for the video and the Foxglove scene.
+
+Both :mod:`telesurg.render` (the video) and :mod:`telesurg.foxglove_scene` (the
+3D panel) draw the external force acting ON each tip, from the tip outwards:
+
+- F_h, the operator's push, on the master tip, in OPERATOR_FORCE_COLOUR (green);
+- -F_e, the tissue's push back, on the slave tip, in TISSUE_FORCE_COLOUR (blue).
+
+The log's ``tissue_force`` is F_e, the slave tip's push on the tissue (pointing
+into it), so the slave's arrow is its negation: it points out of the tissue,
+where it can be seen. Arrows are FORCE_SCALE m per N long, start on the tip
+ball's surface and are not drawn under ARROW_MIN_LENGTH. Pure maths, no MuJoCo.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+FORCE_SCALE = 0.01  # m of arrow per N of force
+ARROW_MIN_LENGTH = 0.002  # m; shorter arrows (forces under 0.2 N) are not drawn
+OPERATOR_FORCE_COLOUR = (0.18, 0.72, 0.27, 1.0)  # green: F_h on the master tip
+TISSUE_FORCE_COLOUR = (0.16, 0.47, 0.92, 1.0)  # blue: -F_e on the slave tip, against the red tissue
+
+
+def tip_forces(operator_force, tissue_force) -> tuple[np.ndarray, np.ndarray]:
+    """The forces the arrows draw, (on the master tip, on the slave tip): (F_h, -F_e), arm plane, N."""
+    return np.asarray(operator_force, dtype=float), -np.asarray(tissue_force, dtype=float)
+
+
+def arrow_segment(tip, radius: float, force, front: float = 0.0,
+                  scale: float = FORCE_SCALE) -> tuple[np.ndarray, np.ndarray] | None:
+    """World (start, end) of the drawn arrow of a tip force (arm plane: horizontal, vertical -> x, z).
+
+    The arrow is parallel to the force and ``scale`` m per N long. It starts on the surface of the
+    tip ball (``radius``), on the force's side and ``front`` m towards the cameras (-y, out of the
+    arm plane): tip + sqrt(radius^2 - front^2) u - front y for the force's direction u. None when
+    shorter than ARROW_MIN_LENGTH.
+    """
+    vector = np.array([force[0], 0.0, force[1]], dtype=float) * scale
+    length = float(np.linalg.norm(vector))
+    if not length >= ARROW_MIN_LENGTH:  # also NaN
+        return None
+    front = min(front, radius)
+    start = (np.asarray(tip, dtype=float) + math.sqrt(radius ** 2 - front ** 2) * vector / length
+             - np.array([0.0, front, 0.0]))
+    return start, start + vector
