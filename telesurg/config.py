@@ -22,6 +22,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import field
 from typing import Any, Literal, get_args, get_origin, get_type_hints
 
+
 class ConfigError(ValueError):
     """Bad input: the message names the key and what is allowed."""
 
