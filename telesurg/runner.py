@@ -13,6 +13,7 @@ import json
 import sys
 import time
 from collections.abc import Callable, Iterator
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -168,6 +169,8 @@ def simulate(
     live_port: int | None = None,
     realtime: float | None = None,
     notify: Callable[[str], None] | None = None,
+    callback_installed: bool = False,
+    overlap: bool = True,
 ) -> RunResult:
     """Run a scenario to its end (or divergence); log to out_dir/run.mcap if given.
 
@@ -182,6 +185,9 @@ def simulate(
             127.0.0.1 at this port (0: any free port) while the run goes on; needs out_dir.
         realtime: pace the run to this many sim seconds per wall second.
         notify: called with one line when the live server is up and when pacing starts.
+        callback_installed: the caller has installed the native callback (telesurg.batch, many
+            runs on threads share it); only for the native engine.
+        overlap: let a logged native run step its next chunk while it writes the last one.
     """
     if live_port is not None and out_dir is None:
         raise ValueError("a live view needs a log: pass out_dir")
@@ -236,8 +242,9 @@ def simulate(
     pacer = _Pacer(realtime, writer) if realtime is not None else None
     end_t: float | None = None
 
-    def log(final: bool = False) -> None:
-        rows, events = run.drain()
+    def log(rows, events, final: bool = False) -> None:
+        if not isinstance(rows, list):
+            rows = rows.tolist()  # a native block: Python floats, as the python engine makes them
         if scene_log is not None:
             for t, made in events:
                 scene_log.event(t, "contact made" if made else "contact lost")
@@ -251,19 +258,50 @@ def simulate(
         if writer is not None:
             writer.flush_if_due()
 
+    # A logged native run steps the next chunk on a worker thread (mj_step releases the GIL)
+    # while this thread encodes and writes the last one: the log costs a second core, not time.
+    overlap = overlap and logging and run.engine == "native" and realtime is None
+    pool = ThreadPoolExecutor(1, thread_name_prefix="telesurg-step") if overlap else None
+    pending = None
+    started_at = 0
+
+    def start_chunk() -> None:
+        nonlocal pending, started_at
+        started_at = run.steps_done
+        steps = min(chunk, n - started_at)
+        if overlap:
+            pending = pool.submit(run.advance, steps)
+        else:
+            run.advance(steps)
+
     try:
-        with installed(callback_of(run)):
-            while run.running and run.steps_done < n:
-                before = run.steps_done
-                run.advance(min(chunk, n - before))
-                log()
-                if run.running and run.steps_done == before:
-                    raise RuntimeError(f"the {run.engine} engine made no progress at step {before}")
-                if bar is not None:
-                    bar.update(run.steps_done - before)
+        with contextlib.nullcontext() if callback_installed else installed(callback_of(run)):
+            try:
+                start_chunk()
+                while True:
+                    if pending is not None:
+                        pending.result()
+                        pending = None
+                    if run.running and run.steps_done == started_at:
+                        raise RuntimeError(f"the {run.engine} engine made no progress at step {started_at}")
+                    rows, events = run.drain()
+                    reached = run.steps_done
+                    more = run.running and reached < n
+                    if more:
+                        start_chunk()
+                    log(rows, events)
+                    if bar is not None:
+                        bar.update(reached - bar.n)
+                    if not more:
+                        break
+            finally:
+                if pending is not None:  # interrupted while a chunk steps: let it finish first
+                    pending.result()
+                if pool is not None:
+                    pool.shutdown()
             if run.running:
                 run.final_sample()  # the state at t = duration: logged whatever the rates
-                log(final=True)
+                log(*run.drain(), final=True)
         diverged = run.divergence()
         if diverged is not None:
             end_t, reason = diverged

@@ -276,10 +276,10 @@ class NativeRun:
         mujoco.mj_forward(self.model, self.data)
 
     def drain(self) -> tuple[list[list[float]], list[tuple[float, bool]]]:
-        """The rows and contact events written since the last drain (then forgotten)."""
+        """The rows (a float64 block) and contact events written since the last drain (then forgotten)."""
         U = self.U
         n, e = int(U[L.H_ROW_COUNT]), int(U[L.H_EVENT_COUNT])
-        rows = U[self.rows_at:self.rows_at + n * self.width].reshape(n, self.width).tolist() if n else []
+        rows = U[self.rows_at:self.rows_at + n * self.width].reshape(n, self.width).copy() if n else []
         events = [(t, kind != 0.0) for t, kind in
                   U[self.events_at:self.events_at + 2 * e].reshape(e, 2).tolist()] if e else []
         U[L.H_ROW_COUNT] = 0.0
