@@ -11,6 +11,15 @@ live WebSocket server on that context carry the same messages):
     /telesurg/scene       foxglove.SceneUpdate      force arrows and the slave's commanded tip, at scene_rate
     /telesurg/events      foxglove.Log              run start and end, contact made or lost, divergence
 
+and two small derived signals a Plot panel cannot compute from /telesurg/state,
+JSON at log_rate, as /telesurg/state (the network and tissue layouts in docs/ plot them):
+
+    /telesurg/network     telesurg.Network          per direction, packets sent and lost so far (a loss
+                                                    is a NaN draw of the channel's plan, decided by the
+                                                    same kernel the engines run); built-in channel only
+    /telesurg/tissue      telesurg.Tissue           |F_e| and metrics.force_limit, a constant to plot
+                                                    against it, and whether it is above
+
 Frames are MuJoCo body names (``world``, ``master/link1``, ...); log_time and
 every timestamp are sim time. Arrows, as in the video (:mod:`telesurg.force_arrows`):
 the force acting on each tip, F_h on the master tip (green) and -F_e, the
@@ -25,6 +34,7 @@ from collections.abc import Iterator
 import foxglove
 import mujoco
 import numpy as np
+import orjson
 from foxglove.channels import FrameTransformsChannel, LogChannel, SceneUpdateChannel
 from foxglove.messages import (
     ArrowPrimitive,
@@ -56,12 +66,18 @@ from telesurg.force_arrows import (
     tip_forces,
 )
 from telesurg.model import SIDES, Plant
+from telesurg.network import channel as packets
+from telesurg.network.plan import plan_direction
 from telesurg.scenario import Scenario
 
 TRANSFORMS_TOPIC = "/telesurg/transforms"
 MODEL_TOPIC = "/telesurg/model"
 SCENE_TOPIC = "/telesurg/scene"
 EVENTS_TOPIC = "/telesurg/events"
+NETWORK_TOPIC = "/telesurg/network"
+NETWORK_SCHEMA_NAME = "telesurg.Network"
+TISSUE_TOPIC = "/telesurg/tissue"
+TISSUE_SCHEMA_NAME = "telesurg.Tissue"
 WORLD_FRAME = "world"
 
 MODEL_PERIOD = 1.0  # s of sim time between two /telesurg/model messages
@@ -77,6 +93,64 @@ TIP_MARKER_DIAMETER = 0.075  # m, translucent, around the tip geom
 DEFAULT_GEOM_RGBA = (0.5, 0.5, 0.5, 1.0)  # MuJoCo's: a geom rgba other than this beats its material's
 
 
+def _count(what: str) -> dict:
+    return {"type": "integer", "description": what}
+
+
+_DIRECTION_SCHEMA = {
+    "type": "object",
+    "properties": {"sent": _count("packets sent up to and including this step"),
+                   "lost": _count("of those, packets lost (never delivered)")},
+    "required": ["sent", "lost"],
+}
+NETWORK_SCHEMA = {
+    "$schema": "https://json-schema.org/draft/2020-12/schema",
+    "title": NETWORK_SCHEMA_NAME,
+    "description": "Derived from the channel's plan: the packets each direction has sent and lost so far",
+    "type": "object",
+    "properties": {"t": {"type": "number", "description": "sim time, s"},
+                   "forward": _DIRECTION_SCHEMA, "backward": _DIRECTION_SCHEMA},
+    "required": ["t", "forward", "backward"],
+}
+TISSUE_SCHEMA = {
+    "$schema": "https://json-schema.org/draft/2020-12/schema",
+    "title": TISSUE_SCHEMA_NAME,
+    "description": "Derived from /telesurg/state: the tissue force's magnitude against metrics.force_limit",
+    "type": "object",
+    "properties": {"t": {"type": "number", "description": "sim time, s"},
+                   "force": {"type": "number", "description": "|F_e|, N"},
+                   "force_limit": {"type": "number", "description": "metrics.force_limit, N (a constant)"},
+                   "above_limit": {"type": "number", "description": "1 when |F_e| > force_limit, else 0"}},
+    "required": ["t", "force", "force_limit", "above_limit"],
+}
+
+
+def _json_channel(topic: str, name: str, schema: dict, context: foxglove.Context) -> foxglove.Channel:
+    return foxglove.Channel(topic, message_encoding="json", context=context,
+                            schema=foxglove.Schema(name=name, encoding="jsonschema",
+                                                   data=orjson.dumps(schema)))
+
+
+class PacketCounts:
+    """Packets one direction of the built-in channel sends and loses, by step, from its plan alone.
+
+    A packet is lost where :func:`telesurg.network.channel.packet_delay` (the
+    kernel both engines call) says so, so the counts are the engine's own.
+    """
+
+    def __init__(self, scenario: Scenario, direction: str) -> None:
+        plan = plan_direction(scenario, direction, 0)  # the minimum delay does not decide a loss
+        self.period = int(plan.params[packets.PERIOD])
+        sends = range(0, scenario.steps + 1, self.period)
+        self.lost_steps = np.asarray([k for k in sends if packets.packet_delay(plan.params, 0, plan.draws, 0, k)
+                                      < 0] if plan.draws.size else [], dtype=np.int64)
+
+    def at(self, step: int) -> dict[str, int]:
+        """Sent and lost by step ``step`` (its own send included)."""
+        return {"sent": step // self.period + 1,
+                "lost": int(np.searchsorted(self.lost_steps, step, side="right"))}
+
+
 class FoxgloveScene:
     """Writes the 3D scene of one run; call :meth:`write` with every sample the loop makes."""
 
@@ -84,11 +158,19 @@ class FoxgloveScene:
         self.plant = plant
         self.messages = 0
         self._every = scenario.scene_every
+        self._log_every = scenario.log_every
         self._pending: list[str] = []  # events for t = 0, logged with the first sample
         self._transforms = FrameTransformsChannel(TRANSFORMS_TOPIC, context=context)
         self._model_channel = SceneUpdateChannel(MODEL_TOPIC, context=context)
         self._scene = SceneUpdateChannel(SCENE_TOPIC, context=context)
         self._events = LogChannel(EVENTS_TOPIC, context=context)
+        self._counts = None
+        self._network = None
+        if scenario.channel.model == "packets":  # a user's own channel has no plan to count from
+            self._counts = (PacketCounts(scenario, "forward"), PacketCounts(scenario, "backward"))
+            self._network = _json_channel(NETWORK_TOPIC, NETWORK_SCHEMA_NAME, NETWORK_SCHEMA, context)
+        self._force_limit = scenario.metrics.force_limit
+        self._tissue = _json_channel(TISSUE_TOPIC, TISSUE_SCHEMA_NAME, TISSUE_SCHEMA, context)
         model = plant.model
         self._data = mujoco.MjData(model)
         self._bodies = [(b, int(model.body_parentid[b]), body_name(model, b),
@@ -101,11 +183,13 @@ class FoxgloveScene:
         self._link_radii = {side: geom_radius(model, f"{side}/link2") for side in SIDES}
 
     def write(self, s: Sample) -> None:
-        """Log what this step owes: the scene every scene_every steps."""
+        """Log what this step owes: the derived signals every log_every steps, the scene every scene_every."""
         if self._pending:
             for message in self._pending:
                 self.event(0.0, message)
             self._pending.clear()
+        if s.step % self._log_every == 0:
+            self._derived(s, round(s.t * 1e9))
         if s.step % self._every:
             return
         stamp = round(s.t * 1e9)
@@ -116,6 +200,19 @@ class FoxgloveScene:
         self._transforms.log(self._frame_transforms(s, stamp), log_time=stamp)
         self._scene.log(self._dynamic_update(s, stamp), log_time=stamp)
         self.messages += 2
+
+    def _derived(self, s: Sample, stamp: int) -> None:
+        """/telesurg/tissue and /telesurg/network, at the rate of /telesurg/state."""
+        force = force_length(s.tissue_force)
+        self._tissue.log(orjson.dumps({"t": s.t, "force": force, "force_limit": self._force_limit,
+                                       "above_limit": 1.0 if force > self._force_limit else 0.0}),
+                         log_time=stamp)
+        self.messages += 1
+        if self._counts is not None:
+            forward, backward = self._counts
+            self._network.log(orjson.dumps({"t": s.t, "forward": forward.at(s.step),
+                                            "backward": backward.at(s.step)}), log_time=stamp)
+            self.messages += 1
 
     def announce(self, message: str) -> None:
         """An event at t = 0, logged after the first sample (/telesurg/state stays the first channel)."""
@@ -129,8 +226,10 @@ class FoxgloveScene:
         self.messages += 1
 
     def close(self) -> None:
-        for channel in (self._transforms, self._model_channel, self._scene, self._events):
-            channel.close()
+        for channel in (self._transforms, self._model_channel, self._scene, self._events, self._tissue,
+                        self._network):
+            if channel is not None:
+                channel.close()
 
     def _frame_transforms(self, s: Sample, stamp: int) -> FrameTransforms:
         data = self._data

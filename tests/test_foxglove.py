@@ -19,7 +19,9 @@ from mcap_protobuf.decoder import DecoderFactory as ProtobufDecoderFactory
 from telesurg.foxglove_scene import (
     EVENTS_TOPIC,
     MODEL_TOPIC,
+    NETWORK_TOPIC,
     SCENE_TOPIC,
+    TISSUE_TOPIC,
     TRANSFORMS_TOPIC,
     WORLD_FRAME,
     quaternion_multiply,
@@ -217,6 +219,17 @@ def test_live_view_streams_the_run_over_websocket_on_loopback(tmp_path):
             pass
 
 
+def _layout_leaves(node):
+    return [node] if isinstance(node, str) else _layout_leaves(node["first"]) + _layout_leaves(node["second"])
+
+
+def _resolve(message, fields):
+    value = message
+    for part in re.findall(r"\w+|\[\d+\]", fields):
+        value = value[int(part[1:-1])] if part.startswith("[") else value[part]
+    return value
+
+
 def test_shipped_layout_plots_fields_the_state_log_has(beating_run):
     """docs/foxglove_layout.json: every plotted path resolves to a number; the 3D panel shows our topics."""
     from pathlib import Path
@@ -224,11 +237,7 @@ def test_shipped_layout_plots_fields_the_state_log_has(beating_run):
     docs = Path(__file__).resolve().parent.parent / "docs"
     layout = json.loads((docs / "foxglove_layout.json").read_text())
     panels = layout["configById"]
-
-    def leaves(node):
-        return [node] if isinstance(node, str) else leaves(node["first"]) + leaves(node["second"])
-
-    assert sorted(leaves(layout["layout"])) == sorted(panels)
+    assert sorted(_layout_leaves(layout["layout"])) == sorted(panels)
     _, _, messages = beating_run
     state = next(d for _, c, _, d in messages if c.topic == STATE_TOPIC)
     plotted = [p["value"] for key, cfg in panels.items() if key.startswith("Plot!") for p in cfg["paths"]]
@@ -236,12 +245,65 @@ def test_shipped_layout_plots_fields_the_state_log_has(beating_run):
     for path in plotted:
         topic, _, fields = path.partition(".")
         assert "/" + topic.strip("/") == STATE_TOPIC
-        value = state
-        for part in re.findall(r"\w+|\[\d+\]", fields):
-            value = value[int(part[1:-1])] if part.startswith("[") else value[part]
-        assert isinstance(value, float), path
+        assert isinstance(_resolve(state, fields), float), path
     assert set(panels["3D!scene"]["topics"]) == {MODEL_TOPIC, SCENE_TOPIC}
     assert panels["RosOut!events"]["topicToRender"] == EVENTS_TOPIC
+
+
+@pytest.mark.parametrize("name", ["network", "tissue", "sweep_run"])
+def test_the_network_tissue_and_sweep_run_layouts_plot_what_a_run_logs(beating_run, name):
+    """Every plotted path of docs/foxglove_<name>_layout.json is a number in a unilateral run's first message."""
+    from pathlib import Path
+
+    layout = json.loads((Path(__file__).resolve().parent.parent / "docs" / f"foxglove_{name}_layout.json")
+                        .read_text())
+    panels = layout["configById"]
+    assert sorted(_layout_leaves(layout["layout"])) == sorted(panels)
+    _, _, messages = beating_run
+    first = {}
+    for _, channel, _, decoded in messages:
+        first.setdefault(channel.topic, decoded)
+    plotted = [p["value"] for key, cfg in panels.items() if key.startswith("Plot!") for p in cfg["paths"]]
+    topics = set()
+    for path in plotted:
+        topic, _, fields = path.partition(".")
+        topics.add(topic)
+        assert topic in first, path
+        assert isinstance(_resolve(first[topic], fields), (int, float)), path
+    assert set(panels["3D!scene"]["topics"]) == {MODEL_TOPIC, SCENE_TOPIC}
+    wanted = {"network": {STATE_TOPIC, NETWORK_TOPIC}, "tissue": {STATE_TOPIC, TISSUE_TOPIC},
+              "sweep_run": {STATE_TOPIC, TISSUE_TOPIC}}[name]
+    assert topics == wanted
+
+
+def test_derived_network_and_tissue_signals_agree_with_the_run(tmp_path):
+    """/telesurg/network counts the losses summary.json counts; /telesurg/tissue is |F_e| against the limit."""
+    out = tmp_path / "lossy"
+    scenario = load_scenario(None, ['channel.preset="satellite"', "channel.send_period=0.05",
+                                    "simulation.duration=4", "metrics.force_limit=3"])
+    result = simulate(scenario, out, progress=False)
+    assert result.status == "ok"
+    with open(out / "run.mcap", "rb") as f:
+        reader = make_reader(f, decoder_factories=[JsonDecoderFactory()])
+        by_topic = {}
+        for _, channel, message, decoded in reader.iter_decoded_messages(
+                topics=[STATE_TOPIC, NETWORK_TOPIC, TISSUE_TOPIC]):
+            by_topic.setdefault(channel.topic, []).append((message.log_time, decoded))
+    state, network, tissue = (by_topic[t] for t in (STATE_TOPIC, NETWORK_TOPIC, TISSUE_TOPIC))
+    # at the rate of /telesurg/state, stamped alike (the final sample at t = duration aside)
+    assert [t for t, _ in network] == [t for t, _ in tissue] == [t for t, _ in state[:-1]]
+    summary = result.summary()["network"]
+    last = network[-1][1]
+    for direction in ("forward", "backward"):
+        lost = [m[direction]["lost"] for _, m in network]
+        assert lost == sorted(lost) and 0 < lost[-1] <= summary[direction]["lost"]
+        assert last[direction]["sent"] == round(last["t"] / 0.001) // 50 + 1  # packets at steps 0, 50, ...
+    # the run's own counters at t = duration, where the final sample adds no loss here
+    assert summary["forward"]["lost"] - last["forward"]["lost"] <= 1
+    for (_, s), (_, d) in zip(state, tissue):
+        assert d["force"] == float(np.hypot(*s["tissue_force"]))
+        assert d["force_limit"] == 3.0 and d["above_limit"] == float(d["force"] > 3.0)
+    assert {d["above_limit"] for _, d in tissue} == {0.0, 1.0}
 
 
 def test_a_busy_live_port_leaves_an_earlier_log_alone(tmp_path):
