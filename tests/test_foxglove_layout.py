@@ -1,4 +1,4 @@
-"""docs/foxglove_layout.json uses only panel types and settings keys that Foxglove's code reads.
+"""The layouts in docs/ use only panel types and settings keys that Foxglove's code reads.
 
 Foxglove and Lichtblick ignore a key they do not know, silently: the shipped
 layout once had a Log panel of type "Log" ("Unknown panel type"), plot titles
@@ -14,6 +14,7 @@ Sources (paths inside the repositories):
         (webpack chunks in its app/; grep for the key)
 """
 
+import functools
 import json
 import os
 import re
@@ -21,7 +22,9 @@ from pathlib import Path
 
 import pytest
 
-LAYOUT = Path(__file__).resolve().parent.parent / "docs" / "foxglove_layout.json"
+DOCS = Path(__file__).resolve().parent.parent / "docs"
+#: Every shipped layout: the run's (foxglove_layout.json), the network's, the tissue's, a sweep run's, ...
+LAYOUTS = sorted(DOCS.glob("foxglove*_layout.json"))
 
 ANY = object()  # a value whose inside is not checked (free-form, or a leaf)
 
@@ -149,8 +152,17 @@ def mosaic_leaves(node, where="layout") -> tuple[list[str], list[str]]:
     return first + second, problems + p1 + p2
 
 
-def test_layout_panel_types_and_settings_keys_are_ones_foxglove_reads():
-    layout = json.loads(LAYOUT.read_text())
+def test_every_layout_the_readme_names_is_shipped():
+    names = {p.name for p in LAYOUTS}
+    assert {"foxglove_layout.json", "foxglove_network_layout.json", "foxglove_tissue_layout.json",
+            "foxglove_sweep_run_layout.json"} <= names
+    readme = (DOCS.parent / "README.md").read_text()
+    assert all(f"docs/{name}" in readme for name in names)
+
+
+@pytest.mark.parametrize("layout_path", LAYOUTS, ids=lambda p: p.name)
+def test_layout_panel_types_and_settings_keys_are_ones_foxglove_reads(layout_path):
+    layout = json.loads(layout_path.read_text())
     problems = unknown_keys(layout, LAYOUT_DATA, "layout.json")
     leaves, tree_problems = mosaic_leaves(layout["layout"])
     problems += tree_problems
@@ -201,16 +213,22 @@ APP = Path(os.environ.get("FOXGLOVE_VIEW_APP", Path(__file__).resolve().parents[
                           / "foxglove-view" / "app"))
 
 
+@functools.cache
+def _app_words() -> frozenset[str]:
+    words = set()
+    for chunk in APP.glob("*.js"):
+        words.update(re.findall(r"\w+", chunk.read_text(errors="replace")))
+    return frozenset(words)
+
+
 @pytest.mark.skipif(not APP.is_dir(), reason=f"no built Lichtblick at {APP} (set FOXGLOVE_VIEW_APP)")
-def test_every_key_the_layout_uses_is_in_the_built_lichtblick():
+@pytest.mark.parametrize("layout_path", LAYOUTS, ids=lambda p: p.name)
+def test_every_key_the_layout_uses_is_in_the_built_lichtblick(layout_path):
     """Where the viewer the screenshots came from is at hand: its code has every name the layout uses."""
-    layout = json.loads(LAYOUT.read_text())
+    layout = json.loads(layout_path.read_text())
     names = used_keys(layout, LAYOUT_DATA, set())
     for panel_id, config in layout["configById"].items():
         names.add(panel_id.split("!")[0])
         used_keys(config, PANELS[panel_id.split("!")[0]], names)
-    words = set()
-    for chunk in APP.glob("*.js"):
-        words.update(re.findall(r"\w+", chunk.read_text(errors="replace")))
-    missing = sorted(names - FOXGLOVE_ONLY - words)
+    missing = sorted(names - FOXGLOVE_ONLY - _app_words())
     assert not missing
