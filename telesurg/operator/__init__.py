@@ -42,8 +42,12 @@ def intent_force(P, p, t, kh):
 
 
 @kernel
-def operator_force(P, p, S, s, t, x, y, vx, vy):
-    """F_h(k) (N) at the master tip (x, y), (vx, vy); advances to k + 1."""
+def impedance_force(P, p, S, s, x, y, vx, vy, ix, iy):
+    """F_h(k) = F* - (K_h (x - x_home) + B_h x' + M_h x'') (N) for an intent F* = (ix, iy); advances to k + 1.
+
+    The one place the operator's impedance is written: the built-in intents
+    (:func:`operator_force`) and a person's commands (telesurg.teleop) both end here.
+    """
     if S[s + STARTED] == 0.0:
         S[s + STARTED] = 1.0
         S[s + HOME_X] = x
@@ -51,9 +55,15 @@ def operator_force(P, p, S, s, t, x, y, vx, vy):
         S[s + LAST_VX] = vx
         S[s + LAST_VY] = vy
     kh, bh, mh_dt = P[p + STIFFNESS], P[p + DAMPING], P[p + MASS_OVER_DT]
-    ix, iy = intent_force(P, p, t, kh)
     fx = ix - (kh * (x - S[s + HOME_X]) + bh * vx + mh_dt * (vx - S[s + LAST_VX]))
     fy = iy - (kh * (y - S[s + HOME_Y]) + bh * vy + mh_dt * (vy - S[s + LAST_VY]))
     S[s + LAST_VX] = vx
     S[s + LAST_VY] = vy
     return fx, fy
+
+
+@kernel
+def operator_force(P, p, S, s, t, x, y, vx, vy):
+    """F_h(k) (N) at the master tip (x, y), (vx, vy), the intent the scenario's; advances to k + 1."""
+    ix, iy = intent_force(P, p, t, P[p + STIFFNESS])
+    return impedance_force(P, p, S, s, x, y, vx, vy, ix, iy)
