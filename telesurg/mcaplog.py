@@ -115,7 +115,8 @@ class StateLogWriter:
     """
 
     def __init__(self, path: str | Path, scenario: Scenario, mjcf: str,
-                 context: foxglove.Context | None = None, encoder: StateEncoder | None = None) -> None:
+                 context: foxglove.Context | None = None, encoder: StateEncoder | None = None,
+                 metadata: dict[str, dict[str, str]] | None = None) -> None:
         self.path = Path(path)
         self._encode = (encoder or StateEncoder(scenario.paper_law, scenario.tissue.contact == "unilateral")).state
         self.context = context or foxglove.Context()
@@ -138,6 +139,8 @@ class StateLogWriter:
         self._writer.write_metadata("scenario", {"toml": scenario.to_toml(), "json": scenario.to_json(),
                                                  "sha256": scenario_hash(scenario)})
         self._writer.write_metadata("versions", versions())
+        for name, values in (metadata or {}).items():  # e.g. "operator" (telesurg.teleop), before any message
+            self._writer.write_metadata(name, values)
         self._writer.attach(log_time=0, create_time=0, name=MODEL_ATTACHMENT,
                             media_type="application/xml", data=mjcf.encode())
         self.messages = 0

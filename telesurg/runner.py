@@ -114,15 +114,33 @@ class RunResult:
     status: str = "ok"  # "ok" | "diverged" | "failed" | "interrupted"
     message: str = ""
     files: dict[str, str] = field(default_factory=dict)
+    operator: dict | None = None  # an operator session's counts (telesurg.teleop)
 
     @property
     def sim_time(self) -> float:
         return self.steps * self.scenario.simulation.timestep
 
     def summary(self) -> dict:
-        return run_summary(self.scenario, status=self.status, message=self.message, steps=self.steps,
-                           wall_seconds=self.wall_seconds, engine=self.engine, accumulators=self.accumulators,
-                           channel_states=self.channel_states, files=self.files)
+        summary = run_summary(self.scenario, status=self.status, message=self.message, steps=self.steps,
+                              wall_seconds=self.wall_seconds, engine=self.engine,
+                              accumulators=self.accumulators, channel_states=self.channel_states,
+                              files=self.files)
+        if self.operator is not None:
+            summary["operator"] = self.operator
+        return summary
+
+
+def _host_port(host: str, port: int) -> str:
+    return f"[{host}]:{port}" if ":" in host else f"{host}:{port}"
+
+
+def _loopback(host: str) -> bool:
+    import ipaddress
+
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return host == "localhost"
 
 
 def _progress(total: int, enabled: bool | None):
@@ -171,6 +189,8 @@ def simulate(
     notify: Callable[[str], None] | None = None,
     callback_installed: bool = False,
     overlap: bool = True,
+    live_host: str = "127.0.0.1",
+    operator=None,
 ) -> RunResult:
     """Run a scenario to its end (or divergence); log to out_dir/run.mcap if given.
 
@@ -182,12 +202,16 @@ def simulate(
     Args:
         scene: also log the Foxglove 3D scene and events (telesurg.foxglove_scene).
         live_port: serve the log's channels over Foxglove's WebSocket protocol on
-            127.0.0.1 at this port (0: any free port) while the run goes on; needs out_dir.
+            live_host (default 127.0.0.1) at this port (0: any free port) while the run goes on;
+            needs out_dir.
         realtime: pace the run to this many sim seconds per wall second.
         notify: called with one line when the live server is up and when pacing starts.
         callback_installed: the caller has installed the native callback (telesurg.batch, many
             runs on threads share it); only for the native engine.
         overlap: let a logged native run step its next chunk while it writes the last one.
+        operator: a telesurg.teleop.OperatorSession (python engine only): its component is the
+            run's operator, it adds its server options, metadata and channels, and its
+            summary goes into summary.json as "operator".
     """
     if live_port is not None and out_dir is None:
         raise ValueError("a live view needs a log: pass out_dir")
@@ -195,6 +219,10 @@ def simulate(
     # Paced or live runs step one sample at a time so a viewer sees every sample as it happens.
     chunk = scenario.sample_every if realtime is not None else CHUNK
     run = make_run(scenario, rows=logging, plant=plant, chunk=chunk)
+    if operator is not None:
+        if run.engine != "python":
+            raise ValueError("an operator session runs on the python engine")
+        run.loop.operator = operator.component
     dt = scenario.simulation.timestep
     writer = None
     scene_log = None
@@ -208,18 +236,23 @@ def simulate(
             # Bind the port before touching the output: a busy port must not
             # truncate the run.mcap of an earlier run in the same directory.
             try:
-                server = foxglove.start_server(name="telesurg", host="127.0.0.1", port=live_port,
-                                               context=context)
+                server = foxglove.start_server(name="telesurg", host=live_host, port=live_port,
+                                               context=context,
+                                               **(operator.server_options() if operator is not None else {}))
             except RuntimeError as exc:
-                raise LiveViewError(f"--live: cannot serve on 127.0.0.1:{live_port} ({exc}); "
+                raise LiveViewError(f"--live: cannot serve on {_host_port(live_host, live_port)} ({exc}); "
                                     "nothing was run") from None
             if notify is not None:
-                notify(f"live view: ws://127.0.0.1:{server.port} (Foxglove: Open connection, "
-                       "Foxglove WebSocket)")
+                notify(f"live view: ws://{_host_port(live_host, server.port)} (Foxglove: Open connection, "
+                       "Foxglove WebSocket)" + ("" if _loopback(live_host) else
+                                                 "; not loopback: anyone who can reach this port can connect"))
+        if operator is not None and notify is not None:
+            notify(operator.notice)
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
         try:
-            writer = StateLogWriter(out / "run.mcap", scenario, run.plant.mjcf(), context, encoder_of(run))
+            writer = StateLogWriter(out / "run.mcap", scenario, run.plant.mjcf(), context, encoder_of(run),
+                                    metadata=operator.metadata() if operator is not None else None)
         except BaseException:
             if server is not None:
                 server.stop()
@@ -232,6 +265,8 @@ def simulate(
             scene_log = FoxgloveScene(writer.context, run.plant, scenario)
             scene_log.announce(f"run started: {scenario.steps} steps of {dt:g} s on the {run.engine} engine, "
                                f"scenario sha256 {scenario_hash(scenario)[:12]}")
+        if operator is not None:
+            operator.start(writer.context, scene_log)
     n = scenario.steps
     status, message = "ok", ""
     bar = _progress(n, progress)
@@ -324,10 +359,13 @@ def simulate(
             scene_log.close()
         if server is not None:
             server.stop()
+        if operator is not None:
+            operator.close()
         if writer is not None:
             writer.close()
         result = RunResult(scenario, run.steps_done, wall, run.engine, run.accumulators().tolist(),
-                           run.channel_states(), status, message, files)
+                           run.channel_states(), status, message, files,
+                           operator.summary() if operator is not None else None)
         if logging:
             Path(files["summary"]).write_text(json.dumps(result.summary(), indent=2) + "\n")
     if interrupted is not None:
