@@ -57,6 +57,12 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--live", action="store_true",
                      help="serve the run over Foxglove's WebSocket protocol on 127.0.0.1 while it goes on")
     run.add_argument("--port", type=int, default=None, help="--live port (default 8765; 0: any free port)")
+    run.add_argument("--host", default=None,
+                     help="--live address to bind (default 127.0.0.1; 0.0.0.0: every interface, anyone can connect)")
+    run.add_argument("--operator", choices=("scenario", "foxglove"), default=None,
+                     help="who is at the master: the scenario's operator, or a person sending commands from "
+                          "Foxglove over --live (python engine); default: the scenario's, or the logged "
+                          "commands of a --from session")
     run.add_argument("--realtime", type=float, nargs="?", const=1.0, default=None, metavar="RATE",
                      help="pace the run to RATE sim seconds per wall second (default 1.0)")
     run.add_argument("--no-scene", dest="scene", action="store_false",
@@ -141,9 +147,27 @@ def _run_options_error(args: argparse.Namespace) -> str | None:
         return "--port needs --live"
     if args.port is not None and not 0 <= args.port <= 65535:
         return f"--port {args.port}: must be 0..65535"
+    if args.host is not None and not args.live:
+        return "--host needs --live"
+    if args.host is not None and not _host_ok(args.host):
+        return f"--host {one_line(args.host)[:80]!r}: not an IP address or host name"
+    if args.operator == "foxglove" and not args.live:
+        return "--operator foxglove needs --live (the commands come over its WebSocket)"
     if args.realtime is not None and not (math.isfinite(args.realtime) and args.realtime > 0):
         return f"--realtime {args.realtime:g}: must be a finite number > 0 (sim s per wall s)"
     return None
+
+
+def _host_ok(host: str) -> bool:
+    import ipaddress
+    import re
+
+    try:
+        ipaddress.ip_address(host)
+        return True
+    except ValueError:
+        label = r"[A-Za-z0-9](?:[A-Za-z0-9-]{0,61}[A-Za-z0-9])?"
+        return len(host) <= 253 and re.fullmatch(rf"{label}(?:\.{label})*", host) is not None
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -171,6 +195,17 @@ def _run(args: argparse.Namespace) -> int:
             name = Path(args.scenario).stem if args.scenario else "paper"
     except ScenarioError as exc:
         return _fail(f"error: {exc}", 2)
+    operator = None
+    if args.operator == "foxglove" or (args.from_log and args.operator is None):
+        from telesurg.teleop import TeleopError, session_for
+
+        try:
+            scenario, operator = session_for(scenario, args.operator, source if args.from_log else None,
+                                             args.realtime)
+        except TeleopError as exc:
+            return _fail(f"error: {exc}", 2)
+        if operator is not None and operator.live and args.realtime is None:
+            args.realtime = 1.0  # a person needs the run paced
     out = Path(args.out) if args.out else Path("runs") / name
     try:
         check_output_dir(out)
@@ -190,7 +225,8 @@ def _run(args: argparse.Namespace) -> int:
             try:
                 result = simulate(scenario, out, progress=args.progress, scene=args.scene,
                                   live_port=(8765 if args.port is None else args.port) if args.live else None,
-                                  realtime=args.realtime, notify=notify)
+                                  realtime=args.realtime, notify=notify, live_host=args.host or "127.0.0.1",
+                                  operator=operator)
             finally:
                 _remove_stale_note(out, before)
     except Interrupted as exc:
@@ -215,6 +251,10 @@ def _run(args: argparse.Namespace) -> int:
           f"({summary['real_time_factor']:.0f}x real time)")
     print("sync error: final [{:.2e}, {:.2e}] rad, rms [{:.2e}, {:.2e}] rad, settling time {}".format(
         *e["final"], *e["rms"], "never" if settle is None else f"{settle:g} s"))
+    if "operator" in summary:
+        o = summary["operator"]
+        print(f"operator: {o['commands']} commands applied, {o['dropped']} dropped"
+              + (f" (first: {o['first_dropped']})" if o.get("first_dropped") else ""))
     print(f"wrote {result.files['log']} and {result.files['summary']}")
     if args.video:
         return _render_video(result.files["log"], None, None, args.progress)
