@@ -46,6 +46,7 @@ from pathlib import Path
 from typing import Any
 
 import orjson
+from foxglove.websocket import ServerListener
 
 from telesurg import operator as operator_kernels
 from telesurg.operator import HOME_X, HOME_Y, impedance_force
@@ -335,8 +336,12 @@ class CommandedOperator:
 
 # -- the server side --------------------------------------------------------------------------
 
-class CommandListener:
-    """foxglove-sdk ServerListener: client channels on COMMAND_TOPIC feed a LiveCommands."""
+class CommandListener(ServerListener):
+    """foxglove-sdk ServerListener: client channels on COMMAND_TOPIC feed a LiveCommands.
+
+    The server calls every method of the protocol (subscribe, unsubscribe, ...): those
+    not written here are ServerListener's own no-ops.
+    """
 
     def __init__(self, commands: LiveCommands) -> None:
         self.commands = commands
@@ -444,9 +449,8 @@ def _on_python(scenario):
 def live_session(scenario, realtime: float) -> tuple[Any, OperatorSession]:
     """(the scenario on the python engine, a session taking commands over the live server)."""
     scenario = _on_python(scenario)
-    notice = (f"operator: a person at the master, commands on {COMMAND_TOPIC} (Teleop: geometry_msgs/Twist; "
-              "Publish: {\"target\": [dx, dy]}, {\"force\": [fx, fy]}, {\"velocity\": [vx, vy]}) through the "
-              "operator's impedance, on the python engine (the live operator is a Python component)")
+    notice = (f"operator: a person at the master, commands on {COMMAND_TOPIC} from Foxglove's Teleop or Publish "
+              "panel through the operator's impedance; on the python engine, which runs the live operator")
     return scenario, OperatorSession(scenario, LiveCommands(VELOCITY_HOLD * realtime), live=True, notice=notice,
                                      metadata={"source": "foxglove", "topic": COMMAND_TOPIC})
 

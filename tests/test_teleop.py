@@ -33,9 +33,10 @@ from telesurg.teleop import (
     replay_session,
 )
 
-# The paper's adaptive law regulates both arms towards q = 0, against the hand; P+d coupling with the
-# slave in free space (a 0.3 m gap above the tissue) lets the master go where the hand takes it.
-FREE = ['controller.law="pd"', 'tissue.contact="unilateral"', "tissue.surface_offset=-0.3"]
+# The README's session: the paper's adaptive law regulates both arms towards q = 0, against the hand,
+# so P+d coupling with exact gravity compensation, the arms starting alike, the tissue 5 cm under the slave.
+FREE = ['controller.law="pd"', 'controller.pd.gravity="true"', "slave.q0=[0.3, 0.2]",
+        'tissue.contact="unilateral"', "tissue.surface_offset=-0.05"]
 TWIST_ZERO = {"linear": {"x": 0.0, "y": 0.0, "z": 0.0}, "angular": {"x": 0.0, "y": 0.0, "z": 0.0}}
 
 
@@ -128,7 +129,8 @@ def test_target_velocity_and_force_commands_move_the_master(tmp_path):
 
     up = moved("target", {"target": [0.0, 0.05]})
     assert np.all(up[: at[1.0] + 1] == 0.0)  # nothing before the command's step
-    assert 0.03 < up[at[3.0], 1] < 0.055 and abs(up[at[3.0], 0]) < 0.01
+    # Most of the way up; near full extension the arm yields slowly along itself, so x lags by ~2 cm.
+    assert 0.03 < up[at[3.0], 1] < 0.055 and abs(up[at[3.0], 0]) < 0.025
     slow = moved("velocity", {"velocity": [0.0, 0.05], "hold": 1.0})  # the target rises 5 cm over 1 s
     assert 0.0 < slow[at[2.0] - 50, 1] < up[at[2.0] - 50, 1] and 0.03 < slow[at[5.0], 1]
     pushed = moved("force", {"force": [0.0, 5.0]})  # F_cmd = K_h * 5 cm: the same intent as the target
@@ -302,6 +304,7 @@ def test_a_person_drives_the_master_over_websocket_and_the_replay_matches_byte_f
             proc.kill()
             proc.wait(timeout=10)
     assert proc.returncode == 0, err
+    assert "Callback failed" not in err, err  # every listener callback the server makes exists
     summary = json.loads((out / "summary.json").read_text())
     assert summary["engine"] == "python"
     assert summary["operator"] == {"source": "foxglove", "commands": 6, "dropped": 4, "first_dropped": "not JSON"}
