@@ -34,9 +34,9 @@ def enum(*values):
 
 
 # Panel ids are "<type>!<anything>" (LB util/layout.ts getPanelTypeFromId splits on "!").
-# Types: LB panels/index.ts and FG panels/index.ts, `type:` of each panel ("3D", "Plot", and the
-# Log panel's legacy "RosOut": LB panels/Log/index.tsx `panelType: "RosOut"`).
-PANEL_TYPES = {"3D", "Plot", "RosOut"}
+# Types: LB panels/index.ts and FG panels/index.ts, `type:` of each panel ("3D", "Plot", "Teleop",
+# "Publish", and the Log panel's legacy "RosOut": LB panels/Log/index.tsx `panelType: "RosOut"`).
+PANEL_TYPES = {"3D", "Plot", "RosOut", "Teleop", "Publish"}
 
 # The user-set panel title (PANEL_TITLE_CONFIG_KEY): FG util/layout.ts "foxglovePanelTitle",
 # LB util/layout.ts "lichtblickPanelTitle". Each viewer reads its own; the layout sets both.
@@ -104,7 +104,17 @@ PLOT = {
 LOG = {**TITLE_KEYS, "searchTerms": ANY, "minLogLevel": enum(1, 2, 3, 4, 5), "topicToRender": ANY,
        "nameFilter": ANY}
 
-PANELS = {"3D": THREE_D, "Plot": PLOT, "RosOut": LOG}
+# LB panels/Teleop/TeleopPanel.tsx Config (FG the same): a button's field is one of geometryMsgOptions.
+TELEOP_BUTTON = {"field": enum("linear-x", "linear-y", "linear-z", "angular-x", "angular-y", "angular-z"),
+                 "value": ANY}
+TELEOP = {**TITLE_KEYS, "topic": ANY, "publishRate": ANY, "upButton": TELEOP_BUTTON, "downButton": TELEOP_BUTTON,
+          "leftButton": TELEOP_BUTTON, "rightButton": TELEOP_BUTTON}
+
+# LB panels/Publish/types.ts PublishConfig (FG panels/Publish/index.tsx Config, the same keys).
+PUBLISH = {**TITLE_KEYS, **{key: ANY for key in ("topicName", "datatype", "buttonText", "buttonTooltip",
+                                                 "buttonColor", "advancedView", "value")}}
+
+PANELS = {"3D": THREE_D, "Plot": PLOT, "RosOut": LOG, "Teleop": TELEOP, "Publish": PUBLISH}
 
 # LB context/CurrentLayoutContext/actions.ts LayoutData; playbackConfig: LB types/panels.ts
 # PlaybackConfig. The mosaic tree: react-mosaic-component's MosaicParent.
@@ -155,7 +165,7 @@ def mosaic_leaves(node, where="layout") -> tuple[list[str], list[str]]:
 def test_every_layout_the_readme_names_is_shipped():
     names = {p.name for p in LAYOUTS}
     assert {"foxglove_layout.json", "foxglove_network_layout.json", "foxglove_tissue_layout.json",
-            "foxglove_sweep_run_layout.json"} <= names
+            "foxglove_sweep_run_layout.json", "foxglove_operator_layout.json"} <= names
     readme = (DOCS.parent / "README.md").read_text()
     assert all(f"docs/{name}" in readme for name in names)
 
@@ -184,6 +194,8 @@ def test_layout_panel_types_and_settings_keys_are_ones_foxglove_reads(layout_pat
     ("Plot!a", {"title": "Fig. 4", "paths": []}),  # Foxglove reads foxglovePanelTitle, not title
     ("3D!a", {"scene": {"transforms": {"axisSize": 0.08}}}),  # the key is axisScale
     ("Plot!a", {"paths": [], "legendDisplay": "bottom"}),
+    ("Teleop!a", {"upButton": {"field": "linear_x", "value": 1}}),  # the options are "linear-x", ...
+    ("Publish!a", {"topic": "/telesurg/operator_cmd"}),  # Publish reads topicName; topic is Teleop's
 ])
 def test_the_allow_list_rejects_the_keys_that_were_wrong(bad):
     panel_id, config = bad

@@ -353,3 +353,39 @@ def test_host_binds_where_asked_and_says_when_that_is_not_loopback(tmp_path):
     finally:
         proc.terminate()
         proc.communicate(timeout=60)
+
+
+def test_the_operator_layout_publishes_commands_the_server_accepts_and_plots_what_a_session_logs(tmp_path):
+    """docs/foxglove_operator_layout.json: Teleop buttons and Publish messages pass; every plot path resolves."""
+    import re
+
+    layout = json.loads((Path(__file__).resolve().parent.parent / "docs" / "foxglove_operator_layout.json")
+                        .read_text())
+    panels = layout["configById"]
+    teleops = [c for k, c in panels.items() if k.startswith("Teleop!")]
+    publishes = [c for k, c in panels.items() if k.startswith("Publish!")]
+    assert teleops and publishes
+    fields = {"linear-x": "x", "linear-z": "z"}
+    for config in teleops:
+        assert config["topic"] == COMMAND_TOPIC and config["publishRate"] >= 1 / 0.3  # a repeat before the hold ends
+        for button in ("upButton", "downButton", "leftButton", "rightButton"):
+            field, value = config[button]["field"], config[button]["value"]
+            assert field in fields, field  # what Lichtblick's Teleop panel sends, read as the arm's plane
+            command = parse_command(orjson.dumps(twist(**{fields[field]: value})), hold=0.3)
+            assert command["velocity"] == ([value, 0.0] if field == "linear-x" else [0.0, value])
+    for config in publishes:
+        assert config["topicName"] == COMMAND_TOPIC and config["datatype"] == COMMAND_SCHEMA_NAME
+        parse_command(config["value"].encode(), hold=0.3)
+    _, log = _run(tmp_path, "session", ["simulation.duration=0.5"], [(10, {"target": [0.0, 0.01]})])
+    first = {}
+    with open(log, "rb") as f:
+        for _, channel, message in make_reader(f).iter_messages():
+            if channel.message_encoding == "json":
+                first.setdefault(channel.topic, json.loads(message.data))
+    for key, config in panels.items():
+        for path in config.get("paths", []) if key.startswith("Plot!") else []:
+            topic, _, rest = path["value"].partition(".")
+            value = first[topic]
+            for part in re.findall(r"\w+|\[\d+\]", rest):
+                value = value[int(part[1:-1])] if part.startswith("[") else value[part]
+            assert isinstance(value, float), path["value"]
