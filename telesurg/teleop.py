@@ -64,6 +64,7 @@ MAX_SPEED = 0.5  # m/s, per component
 MAX_HOLD = 10.0  # s of sim time a velocity command may last
 VELOCITY_HOLD = 0.3  # s of wall time a Teleop (Twist) velocity lasts
 MAX_MESSAGE = 4096  # bytes
+MAX_WAITING = 1000  # commands received and not yet applied: more are dropped (a flood)
 IGNORED_KEYS = frozenset({"t", "step", "from"})
 COMMAND_KEYS = ("target", "force", "velocity")
 
@@ -219,6 +220,9 @@ class LiveCommands:
             command = parse_command(data, self.hold)
         except CommandError as exc:
             self.drop(str(exc))
+            return
+        if len(self._inbox) >= MAX_WAITING:
+            self.drop(f"more than {MAX_WAITING} commands waiting for the next step")
             return
         self._inbox.append(command)
 
@@ -460,11 +464,7 @@ def replay_session(scenario, commands: list[tuple[int, dict]], log: Path) -> tup
     if scenario.simulation.engine != "python":
         raise TeleopError(f"{log} is a session driven by commands, which replay on the python engine: "
                           "drop --set simulation.engine")
-    scenario = _on_python(scenario)
-    last = scenario.steps
-    late = [step for step, _ in commands if step > last]
-    if late:
-        raise TeleopError(f"{log}: a command at step {late[0]}, after the run's last step {last}")
+    scenario = _on_python(scenario)  # commands after the last step (a shorter --set duration) never apply
     notice = (f"operator: replaying {len(commands)} commands from {log} at the steps they took effect, "
               "on the python engine")
     return scenario, OperatorSession(scenario, LoggedCommands(commands), live=False, notice=notice,

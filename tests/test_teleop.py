@@ -389,3 +389,13 @@ def test_the_operator_layout_publishes_commands_the_server_accepts_and_plots_wha
             for part in re.findall(r"\w+|\[\d+\]", rest):
                 value = value[int(part[1:-1])] if part.startswith("[") else value[part]
             assert isinstance(value, float), path["value"]
+
+
+def test_a_flood_of_commands_is_dropped_past_what_waits_for_one_step():
+    from telesurg.teleop import MAX_WAITING, LiveCommands
+
+    commands = LiveCommands(hold=0.3)
+    for _ in range(MAX_WAITING + 5):
+        commands.offer(b'{"force": [0, 1]}')
+    assert commands.dropped == 5 and "waiting" in commands.first_drop
+    assert len(commands.take(0)) == MAX_WAITING and commands.take(1) == []
