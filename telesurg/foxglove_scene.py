@@ -28,6 +28,7 @@ tissue's push back, on the slave tip (blue), FORCE_SCALE metres per newton.
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections.abc import Iterator
 
@@ -74,6 +75,7 @@ TRANSFORMS_TOPIC = "/telesurg/transforms"
 MODEL_TOPIC = "/telesurg/model"
 SCENE_TOPIC = "/telesurg/scene"
 EVENTS_TOPIC = "/telesurg/events"
+_dumps = orjson.dumps
 NETWORK_TOPIC = "/telesurg/network"
 NETWORK_SCHEMA_NAME = "telesurg.Network"
 TISSUE_TOPIC = "/telesurg/tissue"
@@ -142,13 +144,12 @@ class PacketCounts:
         plan = plan_direction(scenario, direction, 0)  # the minimum delay does not decide a loss
         self.period = int(plan.params[packets.PERIOD])
         sends = range(0, scenario.steps + 1, self.period)
-        self.lost_steps = np.asarray([k for k in sends if packets.packet_delay(plan.params, 0, plan.draws, 0, k)
-                                      < 0] if plan.draws.size else [], dtype=np.int64)
+        self.lost_steps = [k for k in sends if packets.packet_delay(plan.params, 0, plan.draws, 0, k) < 0] \
+            if plan.draws.size else []
 
     def at(self, step: int) -> dict[str, int]:
         """Sent and lost by step ``step`` (its own send included)."""
-        return {"sent": step // self.period + 1,
-                "lost": int(np.searchsorted(self.lost_steps, step, side="right"))}
+        return {"sent": step // self.period + 1, "lost": bisect.bisect_right(self.lost_steps, step)}
 
 
 class FoxgloveScene:
@@ -204,14 +205,15 @@ class FoxgloveScene:
     def _derived(self, s: Sample, stamp: int) -> None:
         """/telesurg/tissue and /telesurg/network, at the rate of /telesurg/state."""
         force = force_length(s.tissue_force)
-        self._tissue.log(orjson.dumps({"t": s.t, "force": force, "force_limit": self._force_limit,
-                                       "above_limit": 1.0 if force > self._force_limit else 0.0}),
-                         log_time=stamp)
+        # The SDK's Rust log calls (as mcaplog's): the Python wrapper costs as much again.
+        self._tissue.base.log(_dumps({"t": s.t, "force": force, "force_limit": self._force_limit,
+                                      "above_limit": 1.0 if force > self._force_limit else 0.0}), stamp, None)
         self.messages += 1
         if self._counts is not None:
             forward, backward = self._counts
-            self._network.log(orjson.dumps({"t": s.t, "forward": forward.at(s.step),
-                                            "backward": backward.at(s.step)}), log_time=stamp)
+            step = s.step
+            self._network.base.log(_dumps({"t": s.t, "forward": forward.at(step), "backward": backward.at(step)}),
+                                   stamp, None)
             self.messages += 1
 
     def announce(self, message: str) -> None:
