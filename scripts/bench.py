@@ -1,10 +1,13 @@
-"""Benchmark: the full closed loop (with MCAP logging at 100 Hz) against raw mj_step.
+"""Benchmark: the closed loop on both engines against raw mj_step, many runs on threads, compile time.
 
-Both run on the same compiled model, in this process, interleaved over
-several trials; the script prints medians and their ratio. Shared machines are
-noisy, so read the ratio, not the absolute times.
+Everything a ratio compares runs in this process (or, for compile time and
+memory, in fresh child processes), interleaved over several trials; the
+script prints medians and their ratios. Shared machines are noisy, so read the
+ratios, not the absolute times. Wall time is what a user waits for; CPU time
+(all threads) is what a sweep pays, since a logged native run writes its log
+on a second thread while the next chunk steps.
 
-    python scripts/bench.py [--duration 10] [--trials 5]
+    python scripts/bench.py [--duration 20] [--trials 5] [--batch 64] [--rss] [--video]
 """
 
 from __future__ import annotations
@@ -12,86 +15,142 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
 
 import mujoco
 
-from telesurg.model import build_plant, initial_data
-from telesurg.runner import simulate
+from telesurg.batch import run_many
+from telesurg.engine.native import callback
+from telesurg.runner import make_run, simulate
 from telesurg.scenario import load_scenario
 
 
-def raw_steps_per_second(plant, steps: int) -> float:
-    model = plant.model
-    data = initial_data(plant)
-    step = mujoco.mj_step
-    start = time.perf_counter()
-    for _ in range(steps):
-        step(model, data)
-    return steps / (time.perf_counter() - start)
+def timed(fn) -> tuple[float, float]:
+    """(wall s, CPU s of this process) of fn()."""
+    wall, cpu = time.perf_counter(), time.process_time()
+    fn()
+    return time.perf_counter() - wall, time.process_time() - cpu
 
 
-def empty_callback_steps_per_second(plant, steps: int) -> float:
-    """mj_step with a do-nothing mjcb_control: the price of the Python callback itself."""
-    mujoco.set_mjcb_control(lambda m, d: None)
-    try:
-        return raw_steps_per_second(plant, steps)
-    finally:
-        mujoco.set_mjcb_control(None)
+def raw_steps(model, steps: int, chunk: int = 2000) -> None:
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+    for _ in range(steps // chunk):
+        mujoco.mj_step(model, data, chunk)
 
 
-def loop_steps_per_second(plant, scenario, out_dir: str | None, scene: bool = False) -> float:
-    """Closed-loop steps/s; with out_dir, MCAP logging of state and pose (and the 3D scene if scene)."""
-    result = simulate(scenario, out_dir, progress=False, plant=plant, scene=scene)
-    if result.status != "ok":
-        raise SystemExit(f"bench: closed loop did not finish: {result.message}")
-    return result.steps / result.wall_seconds
+def loop_costs(duration: float, trials: int) -> None:
+    overrides = [f"simulation.duration={duration}"]
+    native = load_scenario(None, overrides)
+    python = load_scenario(None, overrides + ["simulation.engine=python"])
+    model = make_run(native).model  # the same compiled scene, userdata and all
+    steps = native.steps
+    def loop(scenario, scene=False, logged=True):
+        """(wall, CPU) of the run's loop alone: plant build and file setup are not stepping."""
+        def case(tmp):
+            result = simulate(scenario, tmp if logged else None, progress=False, scene=scene)
+            return result.wall_seconds, result.cpu_seconds
+        return case
+
+    cases = {
+        "raw mj_step": lambda tmp: timed(lambda: raw_steps(model, steps)),
+        "native, no log": loop(native, logged=False),
+        "native + MCAP state/pose 100 Hz": loop(native),
+        "native + MCAP + 3D scene (default run)": loop(native, scene=True),
+        "python engine + MCAP state/pose": loop(python),
+    }
+    results: dict[str, list[tuple[float, float]]] = {name: [] for name in cases}
+    with tempfile.TemporaryDirectory() as tmp:
+        for trial in range(trials):
+            for name, case in cases.items():
+                if name.startswith("python") and trial >= 2:
+                    continue  # slow and not a target: two trials are enough
+                results[name].append(case(tmp))
+    raw_wall = statistics.median(w for w, _ in results["raw mj_step"])
+    raw_cpu = statistics.median(c for _, c in results["raw mj_step"])
+    print(f"closed loop, paper scenario, {steps:,} steps of 1 ms, medians of {trials} interleaved trials:")
+    targets = {"native + MCAP state/pose 100 Hz": "target <= 1.3x", "native + MCAP + 3D scene (default run)":
+               "target <= 2x"}
+    for name, values in results.items():
+        wall = statistics.median(w for w, _ in values)
+        cpu = statistics.median(c for _, c in values)
+        note = f"   ({targets[name]})" if name in targets else ""
+        print(f"  {name + ':':42s} {1e6 * wall / steps:6.2f} us/step  wall {wall / raw_wall:5.2f}x raw,"
+              f"  CPU {cpu / raw_cpu:5.2f}x raw{note}")
+    logged = statistics.median(w for w, _ in results["native + MCAP state/pose 100 Hz"])
+    print(f"  real-time factor, native + MCAP: {duration / logged:.0f}x")
+
+
+def batch_speedup(n: int, trials: int, duration: float = 2.0) -> None:
+    scenarios = [load_scenario(None, [f"simulation.duration={duration}",
+                                      f"channel.forward_delay={0.001 * (i % 200)}"]) for i in range(n)]
+    one, two = [], []
+    for _ in range(trials):
+        one.append(timed(lambda: run_many(scenarios, threads=1))[0])
+        two.append(timed(lambda: run_many(scenarios, threads=2))[0])
+    a, b = statistics.median(one), statistics.median(two)
+    print(f"batch of {n} scenarios x {duration:g} s (summaries only), medians of {trials}:")
+    print(f"  1 thread {a:.2f} s, 2 threads {b:.2f} s: {a / b:.2f}x   (target >= 1.8x); "
+          f"{n * duration / b:,.0f}x real time in aggregate")
+
+
+# Imports first (the python engine needs them too): what the native engine adds is the callback.
+CHILD_LOAD = ("import time; from telesurg.engine import native; import telesurg.runner; "
+              "t = time.perf_counter(); native.callback(); print(time.perf_counter() - t)")
+
+
+def compile_times() -> None:
+    """The native callback's compile (empty cache) and load (cached) in fresh processes."""
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "TELESURG_NATIVE_CACHE": cache}
+        cold = float(subprocess.run([sys.executable, "-c", CHILD_LOAD], env=env, capture_output=True,
+                                    text=True, check=True).stdout)
+        cached = [float(subprocess.run([sys.executable, "-c", CHILD_LOAD], env=env, capture_output=True,
+                                       text=True, check=True).stdout) for _ in range(3)]
+    installed = [float(subprocess.run([sys.executable, "-c", CHILD_LOAD], capture_output=True, text=True,
+                                      check=True).stdout) for _ in range(3)]
+    print("native callback, in a fresh process:")
+    print(f"  compile with an empty cache:        {cold:5.2f} s   (done once, at pip install, by setup.py)")
+    print(f"  load from that cache:               {statistics.median(cached):5.2f} s   (target <= 0.5 s)")
+    print(f"  load as installed (packaged cache): {statistics.median(installed):5.2f} s")
+
+
+CHILD_RSS = ("import resource, sys, tempfile; from telesurg.runner import simulate; "
+             "from telesurg.scenario import load_scenario; d = tempfile.mkdtemp(); "
+             "r = simulate(load_scenario(None, [f'simulation.duration={sys.argv[1]}']), d, progress=False); "
+             "print(r.status, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)")
+
+
+def peak_rss() -> None:
+    """Peak RSS of a whole logged run (3D scene included) of 20 s and of 3600 s, each in a fresh process."""
+    out = {}
+    for duration in ("20", "3600"):
+        status, kib = subprocess.run([sys.executable, "-c", CHILD_RSS, duration], capture_output=True,
+                                     text=True, check=True).stdout.split()
+        out[duration] = int(kib) / 1024
+    print(f"peak RSS, logged paper run with scene: 20 s {out['20']:.0f} MB, 3600 s {out['3600']:.0f} MB "
+          f"({out['3600'] / out['20'] - 1:+.1%}; target within 10%)")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--duration", type=float, default=10.0, help="simulated seconds per trial")
+    parser.add_argument("--duration", type=float, default=20.0, help="simulated seconds per trial")
     parser.add_argument("--trials", type=int, default=5)
+    parser.add_argument("--batch", type=int, default=64, help="scenarios in the batch comparison")
+    parser.add_argument("--rss", action="store_true", help="also measure peak RSS of a 3600 s run (~1 min)")
+    parser.add_argument("--video", action="store_true", help="also measure video rendering")
     args = parser.parse_args()
-    scenario = load_scenario(None, [f"simulation.duration={args.duration}"])
-    plant = build_plant(scenario)
-    dt = scenario.simulation.timestep
-    raw, empty, bare, loop = [], [], [], []
-    with tempfile.TemporaryDirectory() as tmp:
-        for _ in range(args.trials):
-            raw.append(raw_steps_per_second(plant, scenario.steps))
-            empty.append(empty_callback_steps_per_second(plant, scenario.steps))
-            bare.append(loop_steps_per_second(plant, scenario, None))
-            loop.append(loop_steps_per_second(plant, scenario, tmp))
-    raw_sps, loop_sps = statistics.median(raw), statistics.median(loop)
-    print(f"model: nq={plant.model.nq} nu={plant.model.nu}, dt = {dt * 1e3:g} ms, "
-          f"{scenario.steps} steps x {args.trials} trials (medians)")
-    for name, sps in (("raw mj_step", raw_sps), ("mj_step + empty mjcb_control", statistics.median(empty)),
-                      ("closed loop, no log", statistics.median(bare)),
-                      ("closed loop + MCAP 100 Hz", loop_sps)):
-        print(f"{name + ':':30s} {sps:10,.0f} steps/s  ({1e6 / sps:6.2f} us/step, "
-              f"{raw_sps / sps:4.2f}x raw)")
-    print(f"closed-loop step cost / raw mj_step: {raw_sps / loop_sps:.2f}x   (target <= 5x)")
-    print(f"closed-loop real-time factor: {loop_sps * dt:.0f}x   (target >= 100x)")
-    scene_overhead(plant, scenario, args.trials)
-    video_frames_per_second(min(args.trials, 3))
-
-
-def scene_overhead(plant, scenario, trials: int) -> None:
-    """The Foxglove 3D scene at its scenario rate against state logging alone (interleaved, medians)."""
-    state_only, with_scene = [], []
-    with tempfile.TemporaryDirectory() as tmp:
-        for _ in range(trials):
-            state_only.append(loop_steps_per_second(plant, scenario, tmp, scene=False))
-            with_scene.append(loop_steps_per_second(plant, scenario, tmp, scene=True))
-    state_sps, scene_sps = statistics.median(state_only), statistics.median(with_scene)
-    rate = 1.0 / (scenario.scene_every * scenario.simulation.timestep)  # scene_rate 0 is derived
-    for name, sps in (("closed loop + MCAP, state only", state_sps),
-                      (f"closed loop + MCAP + scene {rate:g} Hz", scene_sps)):
-        print(f"{name + ':':38s} {sps:10,.0f} steps/s  ({1e6 / sps:6.2f} us/step)")
-    print(f"3D scene cost: {state_sps / scene_sps:.2f}x state logging alone   (target <= 1.5x)")
-
+    callback()  # compiled or loaded once, outside every timing
+    loop_costs(args.duration, args.trials)
+    batch_speedup(args.batch, max(3, args.trials // 2))
+    compile_times()
+    if args.rss:
+        peak_rss()
+    if args.video:
+        video_frames_per_second(min(args.trials, 3))
 
 
 def video_frames_per_second(trials: int, seconds: float = 5.0) -> None:

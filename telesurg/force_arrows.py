@@ -30,19 +30,19 @@ def tip_forces(operator_force, tissue_force) -> tuple[np.ndarray, np.ndarray]:
 
 
 def arrow_segment(tip, radius: float, force, front: float = 0.0,
-                  scale: float = FORCE_SCALE) -> tuple[np.ndarray, np.ndarray] | None:
+                  scale: float = FORCE_SCALE) -> tuple[tuple[float, float, float], tuple[float, float, float]] | None:
     """World (start, end) of the drawn arrow of a tip force (arm plane: horizontal, vertical -> x, z).
 
     The arrow is parallel to the force and ``scale`` m per N long. It starts on the surface of the
     tip ball (``radius``), on the force's side and ``front`` m towards the cameras (-y, out of the
     arm plane): tip + sqrt(radius^2 - front^2) u - front y for the force's direction u. None when
-    shorter than ARROW_MIN_LENGTH.
+    shorter than ARROW_MIN_LENGTH. Scalar maths: it runs for every scene update and video frame.
     """
-    vector = np.array([force[0], 0.0, force[1]], dtype=float) * scale
-    length = float(np.linalg.norm(vector))
+    vx, vz = float(force[0]) * scale, float(force[1]) * scale
+    length = math.hypot(vx, vz)
     if not length >= ARROW_MIN_LENGTH:  # also NaN
         return None
     front = min(front, radius)
-    start = (np.asarray(tip, dtype=float) + math.sqrt(radius ** 2 - front ** 2) * vector / length
-             - np.array([0.0, front, 0.0]))
-    return start, start + vector
+    reach = math.sqrt(radius * radius - front * front) / length
+    start = (float(tip[0]) + reach * vx, float(tip[1]) - front, float(tip[2]) + reach * vz)
+    return start, (start[0] + vx, start[1], start[2] + vz)

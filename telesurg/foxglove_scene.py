@@ -53,7 +53,6 @@ from telesurg.force_arrows import (
     OPERATOR_FORCE_COLOUR,
     TISSUE_FORCE_COLOUR,
     arrow_segment,
-    tip_forces,
 )
 from telesurg.model import SIDES, Plant
 from telesurg.scenario import Scenario
@@ -136,14 +135,16 @@ class FoxgloveScene:
         data = self._data
         data.qpos[:] = s.qpos
         mujoco.mj_kinematics(self.plant.model, data)
-        xpos, xquat = data.xpos.tolist(), data.xquat.tolist()
+        xpos, xquat, xmat = data.xpos.tolist(), data.xquat.tolist(), data.xmat.tolist()
         ts = timestamp(stamp)
         transforms = []
         for child, parent, child_name, parent_name in self._bodies:
-            position, quaternion = relative_pose(xpos[parent], xquat[parent], xpos[child], xquat[child])
+            position, quaternion = local_pose(xpos[parent], xmat[parent], xquat[parent], xpos[child],
+                                              xquat[child])
             transforms.append(FrameTransform(
                 timestamp=ts, parent_frame_id=parent_name, child_frame_id=child_name,
-                translation=vector(position), rotation=foxglove_quaternion(quaternion)))
+                translation=Vector3(x=position[0], y=position[1], z=position[2]),
+                rotation=foxglove_quaternion(quaternion)))
         return FrameTransforms(transforms=transforms)
 
     def _dynamic_update(self, s: Sample, stamp: int) -> SceneUpdate:
@@ -153,7 +154,8 @@ class FoxgloveScene:
         # Where the slave is told to go: the master's tip as it arrives, T_f late,
         # drawn relative to the slave's shoulder (the arms are driven joint to joint).
         command = arm_plane_to_world(self._bases["slave"], s.remote_tip)
-        on_master, on_slave = tip_forces(s.operator_force, s.tissue_force)  # F_h, -F_e
+        on_master, (fx, fy) = s.operator_force, s.tissue_force
+        on_slave = (-fx, -fy)  # tip_forces' convention: F_h on the master, -F_e on the slave
         arrows = {"operator_force": ("master", master_tip, on_master, OPERATOR_FORCE_COLOUR),
                   "tissue_force": ("slave", slave_tip, on_slave, TISSUE_FORCE_COLOUR)}
         entities = []
@@ -164,11 +166,10 @@ class FoxgloveScene:
                                                                                            colour)]))
         entities.append(SceneEntity(
             timestamp=ts, frame_id=WORLD_FRAME, id="slave/command",
-            spheres=[SpherePrimitive(pose=pose(command), size=Vector3(x=0.05, y=0.05, z=0.05),
-                                     color=color(COMMAND_COLOUR))],
-            lines=[LinePrimitive(pose=pose((0.0, 0.0, 0.0)), thickness=0.006,
+            spheres=[SpherePrimitive(pose=pose(command), size=_COMMAND_SIZE, color=_COMMAND_COLOUR)],
+            lines=[LinePrimitive(pose=_ORIGIN_POSE, thickness=0.006,
                                  points=[Point3(x=a, y=b, z=c) for a, b, c in (slave_tip, command)],
-                                 color=color(COMMAND_COLOUR))]))
+                                 color=_COMMAND_COLOUR)]))
         return SceneUpdate(entities=entities)
 
 
@@ -262,12 +263,20 @@ def vector(v) -> Vector3:
     return Vector3(x=v[0], y=v[1], z=v[2])
 
 
+_IDENTITY = Quaternion(x=0.0, y=0.0, z=0.0, w=1.0)
+
+
 def pose(position) -> Pose:
-    return Pose(position=vector(position), orientation=Quaternion(x=0.0, y=0.0, z=0.0, w=1.0))
+    return Pose(position=vector(position), orientation=_IDENTITY)
 
 
 def color(rgba) -> Color:
     return Color(r=rgba[0], g=rgba[1], b=rgba[2], a=rgba[3])
+
+
+_COMMAND_SIZE = Vector3(x=0.05, y=0.05, z=0.05)
+_COMMAND_COLOUR = color(COMMAND_COLOUR)
+_ORIGIN_POSE = Pose(position=Vector3(x=0.0, y=0.0, z=0.0), orientation=_IDENTITY)
 
 
 def foxglove_quaternion(wxyz) -> Quaternion:
@@ -319,6 +328,20 @@ def rotate(q, v) -> tuple[float, float, float]:
     """v rotated by the unit quaternion q."""
     _, x, y, z = quaternion_multiply(quaternion_multiply(q, (0.0, *v)), conjugate(q))
     return (x, y, z)
+
+
+def local_pose(parent_pos, parent_mat, parent_quat, child_pos, child_quat):
+    """The child's pose in its parent's frame from both world poses, with the parent's rotation matrix
+    (MuJoCo's row-major xmat): R^T (x_child - x_parent), conj(q_parent) q_child. Same as relative_pose,
+    in the arithmetic a scene update can afford."""
+    dx, dy, dz = child_pos[0] - parent_pos[0], child_pos[1] - parent_pos[1], child_pos[2] - parent_pos[2]
+    m = parent_mat
+    position = (m[0] * dx + m[3] * dy + m[6] * dz, m[1] * dx + m[4] * dy + m[7] * dz,
+                m[2] * dx + m[5] * dy + m[8] * dz)
+    aw, ax, ay, az = parent_quat[0], -parent_quat[1], -parent_quat[2], -parent_quat[3]
+    bw, bx, by, bz = child_quat
+    return position, (aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
+                      aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw)
 
 
 def relative_pose(parent_pos, parent_quat, child_pos, child_quat):

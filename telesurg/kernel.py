@@ -43,6 +43,7 @@ class Packed(NamedTuple):
     params: list[float]
     state: list[float]
 
-kernel = register_jitable
+kernel = register_jitable(error_model="numpy")
 """Mark a function as a kernel: plain Python when called from Python, compiled inline when called
-from a native kernel."""
+from a native kernel. Natively a division by zero gives inf or nan instead of raising (numba's
+"numpy" error model: no check on every division); validated inputs never divide by zero."""

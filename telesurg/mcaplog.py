@@ -19,7 +19,7 @@ from typing import Any
 import foxglove
 import numpy as np
 import zstandard
-from foxglove.mcap import MCAPWriteOptions
+from foxglove.mcap import MCAPCompression, MCAPWriteOptions
 from mcap.exceptions import McapError
 from mcap.records import Attachment, Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
@@ -119,8 +119,9 @@ class StateLogWriter:
         self.path = Path(path)
         self._encode = (encoder or StateEncoder(scenario.paper_law, scenario.tissue.contact == "unilateral")).state
         self.context = context or foxglove.Context()
-        # Single-threaded compression keeps the second core free for the next run.
-        options = MCAPWriteOptions(compression_threads=0)
+        # LZ4 costs a third of zstd's time per message, for files ~1.6x larger (README "run.mcap");
+        # single-threaded compression keeps the second core free for the next run.
+        options = MCAPWriteOptions(compression=MCAPCompression.Lz4, compression_threads=0)
         self._writer = foxglove.open_mcap(self.path, allow_overwrite=True, context=self.context,
                                           writer_options=options)
         self._state = foxglove.Channel(

@@ -460,13 +460,13 @@ class OffscreenScene:
                                 np.array([centre[0], centre[1], middle]), np.eye(3).ravel(),
                                 np.array(colour, dtype=np.float32))
 
-    def _add_arrow(self, segment: tuple[np.ndarray, np.ndarray] | None, colour: tuple) -> None:
+    def _add_arrow(self, segment, colour: tuple) -> None:
         if segment is None:
             return
         geom = self._new_geom()
         if geom is None:
             return
-        start, end = segment
+        start, end = np.asarray(segment[0]), np.asarray(segment[1])
         length = float(np.linalg.norm(end - start))
         mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_ARROW, np.zeros(3), np.zeros(3), np.zeros(9),
                             np.array(colour, dtype=np.float32))

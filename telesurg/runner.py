@@ -114,6 +114,7 @@ class RunResult:
     status: str = "ok"  # "ok" | "diverged" | "failed" | "interrupted"
     message: str = ""
     files: dict[str, str] = field(default_factory=dict)
+    cpu_seconds: float = 0.0  # process CPU time over the loop, every thread
 
     @property
     def sim_time(self) -> float:
@@ -195,6 +196,7 @@ def simulate(
     # Paced or live runs step one sample at a time so a viewer sees every sample as it happens.
     chunk = scenario.sample_every if realtime is not None else CHUNK
     run = make_run(scenario, rows=logging, plant=plant, chunk=chunk)
+    callback = None if callback_installed else callback_of(run)  # compiled or loaded before the clock starts
     dt = scenario.simulation.timestep
     writer = None
     scene_log = None
@@ -236,7 +238,7 @@ def simulate(
     status, message = "ok", ""
     bar = _progress(n, progress)
     interrupted: KeyboardInterrupt | None = None
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     if realtime is not None and notify is not None:
         notify(f"pacing at {realtime:g} sim s per wall s; Ctrl-C stops the run and finishes its log")
     pacer = _Pacer(realtime, writer) if realtime is not None else None
@@ -275,7 +277,7 @@ def simulate(
             run.advance(steps)
 
     try:
-        with contextlib.nullcontext() if callback_installed else installed(callback_of(run)):
+        with contextlib.nullcontext() if callback_installed else installed(callback):
             try:
                 start_chunk()
                 while True:
@@ -316,7 +318,7 @@ def simulate(
         status, message = "failed", f"run failed at t = {run.steps_done * dt:.3f} s: {exc}"
         raise
     finally:
-        wall = time.perf_counter() - start
+        wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
         if bar is not None:
             bar.close()
         if scene_log is not None:
@@ -327,7 +329,7 @@ def simulate(
         if writer is not None:
             writer.close()
         result = RunResult(scenario, run.steps_done, wall, run.engine, run.accumulators().tolist(),
-                           run.channel_states(), status, message, files)
+                           run.channel_states(), status, message, files, cpu)
         if logging:
             Path(files["summary"]).write_text(json.dumps(result.summary(), indent=2) + "\n")
     if interrupted is not None:

@@ -384,7 +384,7 @@ def test_narrow_frames_widen_the_field_of_view_to_keep_the_framing():
 
 def test_arrows_start_on_the_tip_ball_and_are_force_scale_long():
     tip = np.array([0.7, 0.0, 0.1])
-    start, end = arrow_segment(tip, 0.03, np.array([3.0, -4.0]), front=0.022)
+    start, end = map(np.asarray, arrow_segment(tip, 0.03, np.array([3.0, -4.0]), front=0.022))
     assert np.linalg.norm(start - tip) == pytest.approx(0.03)
     assert start[1] == pytest.approx(-0.022)  # on the cameras' side of the arm plane
     np.testing.assert_allclose(end - start, [0.03, 0.0, -0.04])  # 1 cm per N, parallel to F

@@ -6,9 +6,9 @@ kernels' sources (a cached function keeps the struct offsets it was compiled
 with). Everything it reads is located through telesurg.engine.mjdata.
 """
 
-from numba import carray, cfunc, types
+from numba import cfunc, types
 
-from telesurg.engine.layout import H_NBODY, H_NQ, H_NU, H_SIZE, HEADER, MAGIC
+from telesurg.engine.layout import H_SIZE, HEADER, MAGIC
 from telesurg.engine.mjdata import (
     D_CTRL,
     D_QPOS,
@@ -36,14 +36,14 @@ def control(m, d):
     size = load_i64(m, M_NUSERDATA)
     if size < HEADER:
         return  # not a telesurg model: leave it alone
-    U = carray(load_f64_pointer(d, D_USERDATA), size)
+    # Buffers are raw pointers (the layout bounds every index): no reference counting, no
+    # wraparound checks on the hot path, where numba arrays would add ~100 runtime calls a step.
+    U = load_f64_pointer(d, D_USERDATA)
     if U[0] != MAGIC or U[H_SIZE] != size:
         return
-    nq, nbody = int(U[H_NQ]), int(U[H_NBODY])
     warnings = 0
     for i in range(NWARNING):
         warnings += load_i32(d, D_WARNING + i * WARNING_SIZE + WARNING_NUMBER)
-    control_call(U, load_f64(d, D_TIME), carray(load_f64_pointer(d, D_QPOS), nq),
-                 carray(load_f64_pointer(d, D_QVEL), nq), carray(load_f64_pointer(d, D_CTRL), int(U[H_NU])),
-                 carray(load_f64_pointer(d, D_XFRC), 6 * nbody), carray(load_f64_pointer(d, D_XPOS), 3 * nbody),
-                 carray(load_f64_pointer(d, D_XQUAT), 4 * nbody), warnings)
+    control_call(U, load_f64(d, D_TIME), load_f64_pointer(d, D_QPOS), load_f64_pointer(d, D_QVEL),
+                 load_f64_pointer(d, D_CTRL), load_f64_pointer(d, D_XFRC), load_f64_pointer(d, D_XPOS),
+                 load_f64_pointer(d, D_XQUAT), warnings)

@@ -61,7 +61,9 @@ def user_cache_dir() -> Path:
 
 
 def cache_dir() -> Path:
-    """The packaged cache if it holds the callback, else the user's."""
+    """$TELESURG_NATIVE_CACHE if set, else the packaged cache if it holds the callback, else the user's."""
+    if os.environ.get("TELESURG_NATIVE_CACHE"):
+        return Path(os.environ["TELESURG_NATIVE_CACHE"]) / f"native-{cache_key()}"
     packaged = packaged_cache_dir()
     return packaged if any(packaged.glob("*.nbi")) else user_cache_dir()
 

@@ -146,7 +146,7 @@ def control_call(U, time, qpos, qvel, ctrl, xfrc, xpos, xquat, warnings):
     if time == 0.0 and U[H_STEP] != 0.0 and U[H_FINAL] == 0.0:
         reinitialise(U)
     calls = U[H_CALLS]
-    U[H_CALLS] = (calls + 1.0) % U[H_CALLS_PER_STEP]
+    U[H_CALLS] = 0.0 if calls + 1.0 >= U[H_CALLS_PER_STEP] else calls + 1.0
     if calls != 0.0 or U[H_STATUS] != RUNNING:
         return
     k = int(U[H_STEP])

@@ -87,7 +87,9 @@ def packet_delay(P, p, D, d, k):
     """D_k in steps for the packet sent at step k, or -1 if it is lost."""
     dt = P[p + DT]
     t = k * dt
-    delay = P[p + BASE] + P[p + AMPLITUDE] * math.sin(2.0 * math.pi * P[p + FREQUENCY] * t)
+    delay = P[p + BASE]
+    if P[p + AMPLITUDE] != 0.0:  # skipping an exact zero term changes no bit
+        delay = delay + P[p + AMPLITUDE] * math.sin(2.0 * math.pi * P[p + FREQUENCY] * t)
     if P[p + DRAWN] != 0.0:
         packet = k // int(P[p + PERIOD])
         if packet >= int(P[p + NDRAWS]):
