@@ -105,6 +105,9 @@ def _parser() -> argparse.ArgumentParser:
     video_bar.add_argument("--progress", dest="progress", action="store_true", default=None,
                            help="show a progress bar even when not on a terminal")
     video_bar.add_argument("--no-progress", dest="progress", action="store_false")
+    from telesurg.sweep.cli import add_parsers
+
+    add_parsers(sub)
     return parser
 
 
@@ -417,8 +420,20 @@ def _render(args: argparse.Namespace) -> int:
     return _render_video(args.run, args.out, options, args.progress)
 
 
+def _sweep(args: argparse.Namespace) -> int:
+    from telesurg.sweep.cli import sweep_command
+
+    return sweep_command(args)
+
+
+def _sweep_report(args: argparse.Namespace) -> int:
+    from telesurg.sweep.cli import report_command
+
+    return report_command(args)
+
+
 COMMANDS = {"run": _run, "scenario": _scenario, "check": _check, "report": _report,
-            "reproduce": _reproduce, "render": _render}
+            "reproduce": _reproduce, "render": _render, "sweep": _sweep, "sweep-report": _sweep_report}
 
 
 def _quiet_stdout() -> None:

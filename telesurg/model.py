@@ -7,6 +7,7 @@ compiling, so the true plant can differ from what the controller believes.
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -156,6 +157,36 @@ def build_plant(scenario: Scenario, scene: Path | None = None, nuserdata: int = 
         tissue_qpos=int(model.joint("tissue/heave").qposadr[0]),
         tissue_ctrl=model.actuator("tissue/drive").id,
     )
+
+
+#: Compiled plants kept for reuse, keyed by everything build_plant reads (see plant_for).
+PLANT_CACHE_SIZE = 32
+_PLANTS: dict[tuple, Plant] = {}
+_PLANTS_LOCK = threading.Lock()
+
+
+def plant_key(scenario: Scenario, nuserdata: int) -> tuple:
+    """What a compiled plant depends on: the simulation options, both arms, where the tissue sits."""
+    s, t = scenario.simulation, scenario.tissue
+    return (s.timestep, s.integrator, s.gravity, scenario.master, scenario.slave, t.contact,
+            t.surface_offset if t.contact == "unilateral" else 0.0, nuserdata)
+
+
+def plant_for(scenario: Scenario, nuserdata: int = 0) -> Plant:
+    """A compiled plant for the scenario, shared with earlier scenarios that compile to the same model.
+
+    An MjModel is only read while MjData step on it, so runs on several threads share one safely.
+    """
+    key = plant_key(scenario, nuserdata)
+    with _PLANTS_LOCK:
+        plant = _PLANTS.get(key)
+    if plant is None:
+        plant = build_plant(scenario, nuserdata=nuserdata)
+        with _PLANTS_LOCK:
+            if len(_PLANTS) >= PLANT_CACHE_SIZE:
+                _PLANTS.pop(next(iter(_PLANTS)))
+            _PLANTS[key] = plant
+    return plant
 
 
 def initial_data(plant: Plant) -> mujoco.MjData:

@@ -115,6 +115,7 @@ class RunResult:
     message: str = ""
     files: dict[str, str] = field(default_factory=dict)
     cpu_seconds: float = 0.0  # process CPU time over the loop, every thread
+    diverged_at: float | None = None  # sim time of the divergence, s
 
     @property
     def sim_time(self) -> float:
@@ -123,7 +124,7 @@ class RunResult:
     def summary(self) -> dict:
         return run_summary(self.scenario, status=self.status, message=self.message, steps=self.steps,
                            wall_seconds=self.wall_seconds, engine=self.engine, accumulators=self.accumulators,
-                           channel_states=self.channel_states, files=self.files)
+                           channel_states=self.channel_states, files=self.files, diverged_at=self.diverged_at)
 
 
 def _progress(total: int, enabled: bool | None):
@@ -329,7 +330,8 @@ def simulate(
         if writer is not None:
             writer.close()
         result = RunResult(scenario, run.steps_done, wall, run.engine, run.accumulators().tolist(),
-                           run.channel_states(), status, message, files, cpu)
+                           run.channel_states(), status, message, files, cpu,
+                           end_t if status == "diverged" else None)
         if logging:
             Path(files["summary"]).write_text(json.dumps(result.summary(), indent=2) + "\n")
     if interrupted is not None:

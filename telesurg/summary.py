@@ -25,7 +25,7 @@ def _or_none(value: float) -> float | None:
 
 
 def run_summary(scenario, *, status: str, message: str, steps: int, wall_seconds: float, engine: str,
-                accumulators, channel_states, files: dict) -> dict:
+                accumulators, channel_states, files: dict, diverged_at: float | None = None) -> dict:
     a = [float(v) for v in accumulators]
     dt = scenario.simulation.timestep
     sim_time = steps * dt
@@ -75,6 +75,7 @@ def run_summary(scenario, *, status: str, message: str, steps: int, wall_seconds
     return {
         "status": status,
         "message": message,
+        "diverged_time": diverged_at,
         "engine": engine,
         "steps": steps,
         "sim_time": sim_time,

@@ -25,7 +25,7 @@ from telesurg.engine import layout as L
 from telesurg.engine.checks import REASONS
 from telesurg.engine.components import Packs, pack
 from telesurg.engine.mjdata import verify
-from telesurg.model import Plant, build_plant, initial_data, warning_names
+from telesurg.model import Plant, initial_data, plant_for, warning_names
 
 _CALLBACK = None
 #: Seconds the last callback() call took to compile or load, and whether it compiled.
@@ -210,8 +210,8 @@ def _layout(scenario, packs: Packs, row_capacity: int, event_capacity: int, nq: 
     return h, at
 
 
-def userdata_size(scenario, packs: Packs, row_capacity: int, event_capacity: int, nq: int) -> int:
-    return len(_layout(scenario, packs, row_capacity, event_capacity, nq)[0])
+#: MjData.userdata sizes are rounded up to a multiple of this (doubles).
+USERDATA_QUANTUM = 4096
 
 
 class NativeRun:
@@ -227,15 +227,19 @@ class NativeRun:
         self.scenario = scenario
         self.packs = pack(scenario)
         nq = 5  # both arms' two hinges and the tissue's slide (models/scene.xml), checked below
-        size = userdata_size(scenario, self.packs, row_capacity, event_capacity, nq)
-        self.plant = plant if plant is not None and plant.model.nuserdata == size else \
-            build_plant(scenario, nuserdata=size)
+        image, self.blocks = _layout(scenario, self.packs, row_capacity, event_capacity, nq)
+        # Rounded up, so scenarios that differ only in sizes (delays, say) share one compiled model.
+        size = -(-len(image) // USERDATA_QUANTUM) * USERDATA_QUANTUM
+        if plant is None or plant.model.nuserdata != size:
+            plant = plant_for(scenario, size)
+        self.plant = plant
         model = self.plant.model
         if model.nq != nq or model.nv != nq:
             raise RuntimeError(f"the native engine expects nq = nv = {nq}, the model has {model.nq}, {model.nv}")
         self.model = model
         self.data = initial_data(self.plant)
-        self.image, self.blocks = _layout(scenario, self.packs, row_capacity, event_capacity, nq)
+        self.image = image + [0.0] * (size - len(image))
+        self.image[L.H_SIZE] = float(size)
         self._fill_ids()
         verify(model, self.data)
         self.U = self.data.userdata

@@ -30,7 +30,7 @@ from telesurg.dynamics import tip_terms
 from telesurg.engine.checks import REASONS, sample_out_of_bounds, torque_in_bounds
 from telesurg.engine.components import pack
 from telesurg.engine.layout import REASON_NONFINITE, REASON_TORQUE, REASON_WARNING, row_width
-from telesurg.model import Plant, build_plant, initial_data, warning_names
+from telesurg.model import Plant, initial_data, plant_for, warning_names
 from telesurg.motion import motion
 from telesurg.network import channel
 from telesurg.operator import operator_force
@@ -330,7 +330,7 @@ class PythonRun:
 
     def __init__(self, scenario, *, plant: Plant | None = None, **_: object) -> None:
         self.scenario = scenario
-        self.plant = plant or build_plant(scenario)
+        self.plant = plant or plant_for(scenario)
         self.model = self.plant.model
         self.data = initial_data(self.plant)
         self.loop = ClosedLoop(self.plant, scenario)
