@@ -216,9 +216,8 @@ def league_table(columns: dict[str, np.ndarray], diverged: np.ndarray) -> str:
         for law in sorted(set(laws[at]), key=str):
             mask = at & np.asarray([v == law for v in laws])
             ok = mask & ~diverged
-            mean = (lambda v: float(np.nanmean(v[ok])) if ok.any() else math.nan)
-            entries.append([law, int(mask.sum()), int((mask & diverged).sum()), mean(sync), mean(peak),
-                            mean(lowest)])
+            means = [float(np.nanmean(v[ok])) if ok.any() else math.nan for v in (sync, peak, lowest)]
+            entries.append([law, int(mask.sum()), int((mask & diverged).sum()), *means])
         for column, better_high in ((3, False), (4, False), (5, True)):
             order = sorted(range(len(entries)), key=lambda i: (entries[i][2] > 0, math.isnan(entries[i][column]),
                                                                -entries[i][column] if better_high else

@@ -1,0 +1,253 @@
+"""Sweeps: expansion and validation, resumable runs, rows equal to lone runs, figures, signals, Ray."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from telesurg.provenance import scenario_hash
+from telesurg.runner import simulate
+from telesurg.sweep import SweepError, load_sweep, run_sweep
+from telesurg.sweep.table import JOURNAL, Journal
+
+SHORT = {"set": {"simulation": {"duration": 0.5}}}
+
+
+def spec(tmp_path, text: str, name: str = "s.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def test_grid_random_and_repeats_expand_in_order():
+    sweep = load_sweep(data={**SHORT, "repeats": 2, "grid": {"channel": {"forward_delay": [0.0, 0.1]},
+                                                               "controller": {"coupling_gain": [1.0, 2.0, 3.0]}},
+                             "random": {"n": 2, "seed": 4, "controller": {"leakage": {"uniform": [0.0, 0.5]}}}})
+    assert len(sweep.runs) == 2 * 3 * 2 * 2
+    first = sweep.runs[0]
+    assert first.values["channel.forward_delay"] == 0.0 and first.values["controller.coupling_gain"] == 1.0
+    assert [r.seed for r in sweep.runs[:2]] == [0, 1]  # repeats innermost
+    assert sweep.runs[1].scenario.channel.seed == 1
+    # per grid point: 2 random points x 2 repeats, so run 4 is the second grid point (0.0, 2.0)
+    assert sweep.runs[4].values["controller.coupling_gain"] == 2.0
+    leak = {r.values["controller.leakage"] for r in sweep.runs}
+    assert len(leak) == 2 and all(0.0 <= v <= 0.5 for v in leak)
+    assert all(r.key == scenario_hash(r.scenario) for r in sweep.runs)
+    again = load_sweep(data={**SHORT, "repeats": 2, "grid": {"channel": {"forward_delay": [0.0, 0.1]},
+                                                               "controller": {"coupling_gain": [1.0, 2.0, 3.0]}},
+                             "random": {"n": 2, "seed": 4, "controller": {"leakage": {"uniform": [0.0, 0.5]}}}})
+    assert [r.key for r in again.runs] == [r.key for r in sweep.runs]  # a seeded draw, the same every time
+
+
+def test_a_linked_axis_sets_several_keys_together():
+    sweep = load_sweep(data={**SHORT, "grid": {"stiffness": {"keys": ["tissue.stiffness",
+                                                                       "tissue.elastic.stiffness"],
+                                                              "values": [50.0, 80.0]}}})
+    assert [(r.scenario.tissue.stiffness, r.scenario.tissue.elastic.stiffness) for r in sweep.runs] == [
+        (50.0, 50.0), (80.0, 80.0)]
+
+
+def test_loguniform_and_choice():
+    sweep = load_sweep(data={**SHORT, "random": {"n": 50, "seed": 1, "controller": {
+        "adaptation_gain": {"loguniform": [0.01, 1.0]}, "law": {"choice": ["adaptive", "pd"]}}}})
+    gains = np.array([r.values["controller.adaptation_gain"] for r in sweep.runs])
+    assert gains.min() >= 0.01 and gains.max() <= 1.0 and np.median(gains) < 0.3  # log-uniform: median 0.1
+    assert {r.scenario.controller.law for r in sweep.runs} == {"adaptive", "pd"}
+
+
+@pytest.mark.parametrize("data,message", [
+    ({"grid": {"channel": {"forward_delay": [0.1, -1.0]}}},
+     "grid channel.forward_delay = -1.0: channel.forward_delay = -1.0: must be"),
+    ({"grid": {"channel": {"nope": [1]}}}, "grid channel.nope = 1: channel.nope: unknown key"),
+    ({"grid": {"controller": {"law": ["pd", "lqr"]}}}, "grid controller.law = 'lqr'"),
+    ({"random": {"n": 3, "controller": {"leakage": {"gauss": [0, 1]}}}}, "random.controller.leakage"),
+    ({"random": {"n": 0}}, "random.n = 0"),
+    ({"random": {"n": 2, "controller": {"adaptation_gain": {"loguniform": [0.0, 1.0]}}}}, "a > 0"),
+    ({"grid": {"channel": {"forward_delay": []}}}, "expected a non-empty list"),
+    ({"logs": "some"}, "logs = 'some'"),
+    ({"base": "no-such-scenario"}, "base = 'no-such-scenario'"),
+    ({"surprise": 1}, "'surprise': unknown sweep key"),
+    ({"set": {"channel": {"forward_delay": -3}}}, "with [set]: channel.forward_delay = -3"),
+])
+def test_bad_specs_are_refused_in_one_line_naming_the_axis_and_value(data, message):
+    with pytest.raises(SweepError) as info:
+        load_sweep(data={**SHORT, **data} if "set" not in data else data)
+    assert message in str(info.value) and "\n" not in str(info.value)
+
+
+def test_a_spec_past_max_runs_says_how_many_runs_it_would_make():
+    with pytest.raises(SweepError, match="expands to 1,000,000 runs, more than --max-runs 100,000"):
+        load_sweep(data={"grid": {"channel": {"forward_delay": [0.0] * 1000},
+                                  "controller": {"coupling_gain": [1.0] * 1000}}})
+
+
+def test_each_row_equals_the_summary_of_the_same_scenario_run_alone(tmp_path):
+    sweep = load_sweep(data={**SHORT, "grid": {"controller": {"law": ["adaptive", "pd", "wave"]},
+                                               "channel": {"forward_delay": [0.01, 0.05]}}})
+    outcome = run_sweep(sweep, tmp_path / "out", jobs=2)
+    assert outcome.ran == 6 and outcome.failed == 0
+    rows = {row["run"]: row for row in pq.read_table(tmp_path / "out" / "results.parquet").to_pylist()}
+    for run in sweep.runs:
+        alone = simulate(run.scenario, None, progress=False).summary()
+        row = rows[run.key]
+        assert row["controller.law"] == run.values["controller.law"]
+        assert row["channel.forward_delay"] == run.values["channel.forward_delay"]
+        assert row["sync_error.rms.0"] == alone["sync_error"]["rms"][0]
+        assert row["tissue.peak_force"] == alone["tissue"]["peak_force"]
+        assert row["energy.lowest_net_input"] == alone["energy"]["lowest_net_input"]
+        assert row["network.forward.max_age"] == alone["network"]["forward"]["max_age"]
+    csv = (tmp_path / "out" / "results.csv").read_text().splitlines()
+    assert len(csv) == 7 and csv[0].split(",")[0].strip('"') == "run"
+
+
+def test_resuming_skips_finished_runs_and_a_changed_spec_is_refused(tmp_path):
+    data = {**SHORT, "grid": {"channel": {"forward_delay": [0.0, 0.02, 0.04]}}}
+    out = tmp_path / "out"
+    first = run_sweep(load_sweep(data=data), out, jobs=1)
+    assert (first.ran, first.skipped) == (3, 0)
+    again = run_sweep(load_sweep(data=data), out, jobs=1)
+    assert (again.ran, again.skipped) == (0, 3)
+    with pytest.raises(SweepError, match="another sweep spec"):
+        run_sweep(load_sweep(data={**SHORT, "grid": {"channel": {"forward_delay": [0.0, 0.03]}}}), out)
+    (tmp_path / "other").mkdir()
+    (tmp_path / "other" / "notes.txt").write_text("mine")
+    with pytest.raises(SweepError, match="not a sweep's folder"):
+        run_sweep(load_sweep(data=data), tmp_path / "other")
+
+
+def test_a_torn_journal_line_is_ignored_and_duplicates_keep_one_row(tmp_path):
+    journal = Journal(tmp_path)
+    journal.append({"run": "a", "status": "ok"})
+    journal.append({"run": "b", "status": "ok"})
+    journal.append({"run": "a", "status": "ok"})
+    journal.close()
+    with open(tmp_path / JOURNAL, "a") as f:
+        f.write('{"run": "c", "sta')  # killed mid-write
+    assert sorted(journal.read()) == ["a", "b"]
+
+
+def _sweep_cli(*args, **kwargs):
+    return subprocess.Popen([sys.executable, "-m", "telesurg", "sweep", *map(str, args), "--no-report"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kwargs)
+
+
+LONG_SPEC = """
+[set]
+simulation.duration = 2.0
+[grid]
+channel.forward_delay = [0.0, 0.01, 0.02, 0.03, 0.04, 0.05, 0.06, 0.07, 0.08, 0.09, 0.1, 0.11,
+                         0.12, 0.13, 0.14, 0.15, 0.16, 0.17, 0.18, 0.19, 0.2, 0.21, 0.22, 0.23]
+controller.coupling_gain = [1.0, 2.0]
+"""
+
+
+def _wait_for_rows(out: Path, n: int, proc, timeout: float = 60.0) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and proc.poll() is None:
+        if (out / JOURNAL).is_file() and len((out / JOURNAL).read_text().splitlines()) >= n:
+            return
+        time.sleep(0.02)
+
+
+def test_kill_9_then_resume_completes_the_table_without_duplicates_or_gaps(tmp_path):
+    path = spec(tmp_path, LONG_SPEC)
+    out = tmp_path / "out"
+    proc = _sweep_cli(path, "--out", out, "--jobs", "2")
+    _wait_for_rows(out, 5, proc)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(timeout=30)
+    killed = len(Journal(out).read())
+    assert 0 < killed < 48
+    resumed = subprocess.run([sys.executable, "-m", "telesurg", "sweep", path, "--out", out, "--no-report"],
+                             capture_output=True, text=True, timeout=300)
+    assert resumed.returncode == 0, resumed.stderr
+    assert f"{killed} already done" in resumed.stdout
+    rows = pq.read_table(out / "results.parquet").to_pylist()
+    keys = [r["run"] for r in rows]
+    assert len(keys) == len(set(keys)) == 48
+    assert {r.key for r in load_sweep(path).runs} == set(keys)
+
+
+@pytest.mark.parametrize("sig,status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_signal_leaves_a_consistent_table_and_one_line(tmp_path, sig, status):
+    path = spec(tmp_path, LONG_SPEC)
+    out = tmp_path / "out"
+    proc = _sweep_cli(path, "--out", out, "--jobs", "2")
+    _wait_for_rows(out, 3, proc)
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == status, err
+    assert len(err.strip().splitlines()) == 1 and "interrupted by" in err and "Traceback" not in err
+    rows = pq.read_table(out / "results.parquet").to_pylist()
+    assert len(rows) == len(Journal(out).read()) and len({r["run"] for r in rows}) == len(rows)
+
+
+def test_sweep_cli_refuses_bad_input_with_status_2(tmp_path):
+    bad = spec(tmp_path, "[grid]\nchannel.forward_delay = [0.1, -2.0]\n")
+    proc = subprocess.run([sys.executable, "-m", "telesurg", "sweep", bad], capture_output=True, text=True)
+    assert proc.returncode == 2 and len(proc.stderr.splitlines()) == 1
+    assert "grid channel.forward_delay = -2.0" in proc.stderr
+    proc = subprocess.run([sys.executable, "-m", "telesurg", "sweep", bad, "--max-runs", "1"],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2 and "expands to 2 runs, more than --max-runs 1" in proc.stderr
+
+
+def test_figures_for_a_map_a_line_and_boxes_with_a_league_table(tmp_path):
+    from telesurg.sweep.report import draw
+
+    map_dir = tmp_path / "map"
+    run_sweep(load_sweep(data={**SHORT, "grid": {"channel": {"forward_delay": [0.0, 0.05]},
+                                                 "controller": {"coupling_gain": [1.0, 3000.0]}}}), map_dir)
+    report = draw(map_dir)
+    assert [p.name for p in report.figures] == ["stability_map.png"]
+    rows = pq.read_table(map_dir / "results.parquet").to_pylist()
+    assert any(r["status"] == "diverged" for r in rows)  # the huge gain: a cross on the map
+    league_dir = tmp_path / "league"
+    run_sweep(load_sweep(data={**SHORT, "repeats": 2, "grid": {"channel": {"preset": ["lan", "satellite"]},
+                                                               "controller": {"law": ["adaptive", "pd"]}}}),
+              league_dir)
+    report = draw(league_dir, metric="tissue.peak_force")
+    assert [p.name for p in report.figures] == ["boxes.png"]
+    assert "| satellite | pd | 2 |" in report.league and "| lan | adaptive | 2 |" in report.league
+    line_dir = tmp_path / "line"
+    run_sweep(load_sweep(data={**SHORT, "repeats": 2, "set": {"simulation": {"duration": 0.5}, "channel": {
+        "jitter": "normal", "jitter_scale": 0.002}}, "grid": {"channel": {"forward_delay": [0.01, 0.03]}}}),
+              line_dir)
+    assert [p.name for p in draw(line_dir).figures] == ["line.png"]
+
+
+def test_logs_failed_keeps_exactly_the_failed_runs_logs(tmp_path):
+    out = tmp_path / "out"
+    sweep = load_sweep(data={**SHORT, "logs": "failed",
+                             "grid": {"controller": {"coupling_gain": [1.0, 3000.0]}}})
+    run_sweep(sweep, out)
+    kept = sorted(p.name for p in (out / "runs").iterdir())
+    failed = [r for r in sweep.runs if r.scenario.controller.coupling_gain == 3000.0]
+    assert kept == [failed[0].key[:16]]
+    summary = json.loads((out / "runs" / kept[0] / "summary.json").read_text())
+    assert summary["status"] == "diverged"
+
+
+@pytest.mark.skipif(os.environ.get("TELESURG_SKIP_RAY") == "1", reason="TELESURG_SKIP_RAY=1")
+def test_a_sweep_on_a_local_ray_instance_equals_the_local_sweep(tmp_path):
+    ray = pytest.importorskip("ray")
+    data = {**SHORT, "grid": {"channel": {"forward_delay": [0.0, 0.03]}, "controller": {"law": ["adaptive", "pd"]}}}
+    run_sweep(load_sweep(data=data), tmp_path / "local", jobs=2)
+    try:
+        ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+        run_sweep(load_sweep(data=data), tmp_path / "ray", ray=None)
+    finally:
+        ray.shutdown()
+    strip = ("wall_seconds", "real_time_factor")
+    local = {r["run"]: {k: v for k, v in r.items() if k not in strip}
+             for r in pq.read_table(tmp_path / "local" / "results.parquet").to_pylist()}
+    remote = {r["run"]: {k: v for k, v in r.items() if k not in strip}
+              for r in pq.read_table(tmp_path / "ray" / "results.parquet").to_pylist()}
+    assert local == remote
