@@ -28,6 +28,7 @@ import contextlib
 import dataclasses
 import json
 import math
+import shutil
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -373,6 +374,14 @@ def _finished_logs_only(out: Path) -> None:
             (log.parent / "summary.json").unlink(missing_ok=True)
 
 
+def delay_sweep():
+    """Theorem 1's sweep: the paper scenario with the same constant delay both ways, logs kept."""
+    from telesurg.sweep import load_sweep
+
+    return load_sweep(data={"logs": "all", "grid": {"delay": {
+        "keys": ["channel.forward_delay", "channel.backward_delay"], "values": list(SWEEP_DELAYS)}}})
+
+
 def reproduce(out_dir: str | Path, fmt: Format = "png", progress: bool | None = None,
               phase: Callable[[str], None] | None = None) -> Report:
     """Run the paper scenario and the delay sweep; write figures, the sweep figure and report.md.
@@ -383,6 +392,8 @@ def reproduce(out_dir: str | Path, fmt: Format = "png", progress: bool | None = 
     """
     from telesurg.runner import simulate
     from telesurg.scenario import load_scenario
+    from telesurg.sweep.run import log_dir, run_sweep
+    from telesurg.sweep.table import Journal
 
     tell = phase or (lambda what: None)
     out = Path(out_dir)
@@ -404,15 +415,18 @@ def reproduce(out_dir: str | Path, fmt: Format = "png", progress: bool | None = 
             claims = run_claims(log)
 
             points, curves = [], {}
-            for delay in SWEEP_DELAYS:
-                run_dir = out / "sweep" / f"delay_{delay:g}"
-                scenario = load_scenario(None, [f"channel.forward_delay={delay}",
-                                                f"channel.backward_delay={delay}"])
-                r = run(scenario, run_dir)
-                swept = read_state_log(run_dir)
+            tell("running the delay sweep")
+            sweep_dir, sweep = out / "sweep", delay_sweep()
+            if (sweep_dir / "sweep.json").is_file():  # an earlier reproduce's: this one makes its own
+                shutil.rmtree(sweep_dir)
+            run_sweep(sweep, sweep_dir, progress=progress)
+            statuses = {row["run"]: row["status"] for row in Journal(sweep_dir).read().values()}
+            for r in sweep.runs:
+                swept = read_state_log(log_dir(sweep_dir, r))
                 norm = state_norm_of(swept)
                 ultimate = float(norm[final_window(swept.t)].max())
-                points.append(SweepPoint(delay, r.status, float(norm.max()), ultimate))
+                delay = r.values["delay"]
+                points.append(SweepPoint(delay, statuses[r.key], float(norm.max()), ultimate))
                 curves[delay] = (swept.t, norm)
             claims.append(theorem1_claim(points))
             tell("drawing the delay sweep figure")
