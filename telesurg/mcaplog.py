@@ -93,9 +93,10 @@ POSE_SCHEMA = {
 
 #: What a torn, truncated or corrupted MCAP file raises while it is streamed:
 #: the mcap reader's own errors, short reads inside a record (struct.error),
-#: and the decompressors' (zstandard's ZstdError, lz4's RuntimeError).
+#: the decompressors' (zstandard's ZstdError, lz4's RuntimeError), and a
+#: corrupted record length that asks for more memory than there is.
 READ_ERRORS = (McapError, ValueError, KeyError, TypeError, EOFError, OSError, struct.error,
-               zstandard.ZstdError, RuntimeError)
+               zstandard.ZstdError, RuntimeError, MemoryError, OverflowError)
 
 
 class LogError(RuntimeError):

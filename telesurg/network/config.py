@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Literal
 
@@ -72,6 +73,7 @@ class ChannelConfig:
     backward_trace_ms: tuple[float, ...] = spec((), "ms", ge=0.0, le=1e7, nan_ok=True,
                                                 doc="the backward trace's delays, embedded at load (nan: lost)")
     seed: int = spec(0, "", ge=0, le=2 ** 63 - 1, doc="seeds jitter and loss, each direction its own streams")
+    custom: Mapping[str, Any] = spec({}, doc="[channel.custom]: parameters of an imported network model")
 
     def trace_ms(self, direction: str) -> tuple[float, ...]:
         return getattr(self, f"{direction}_trace_ms")
