@@ -173,6 +173,7 @@ def simulate(
     notify: Callable[[str], None] | None = None,
     callback_installed: bool = False,
     overlap: bool = True,
+    on_chunk: Callable[[int], None] | None = None,
 ) -> RunResult:
     """Run a scenario to its end (or divergence); log to out_dir/run.mcap if given.
 
@@ -190,6 +191,7 @@ def simulate(
         callback_installed: the caller has installed the native callback (telesurg.batch, many
             runs on threads share it); only for the native engine.
         overlap: let a logged native run step its next chunk while it writes the last one.
+        on_chunk: called with the physics steps done after each chunk (a soak test samples RSS).
     """
     if live_port is not None and out_dir is None:
         raise ValueError("a live view needs a log: pass out_dir")
@@ -295,6 +297,8 @@ def simulate(
                     log(rows, events)
                     if bar is not None:
                         bar.update(reached - bar.n)
+                    if on_chunk is not None:
+                        on_chunk(reached)
                     if not more:
                         break
             finally:

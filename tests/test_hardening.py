@@ -173,26 +173,35 @@ def test_sigint_while_reproduce_simulates_exits_130_in_one_line_with_no_partial_
     assert _every_log_complete(out) == [out / "paper" / "run.mcap"]  # finished by the run, as `run` does
 
 
+def _sweep_run_name(delay: float) -> str:
+    """The folder reproduce's delay sweep keeps this delay's log in (runs/<scenario hash>)."""
+    from telesurg.report import delay_sweep
+
+    return next(r.key[:16] for r in delay_sweep().runs if r.values["delay"] == delay)
+
+
 def test_sigterm_during_the_sweep_finishes_or_removes_every_log(tmp_path):
+    """The runs in flight finish (their logs complete), no new one starts, no report is written."""
     out = tmp_path / "repro"
-    proc = _reproduce_signalled(out, "write:delay_0.1:500", "SIGTERM")
+    proc = _reproduce_signalled(out, f"write:{_sweep_run_name(0.1)}:500", "SIGTERM")
     assert proc.returncode == 143
-    one_line(proc.stderr, "reproduce interrupted by SIGTERM while running sweep/delay_0.1")
+    one_line(proc.stderr, "reproduce interrupted by SIGTERM while running the delay sweep")
     assert not (out / "report.md").exists()
     assert not list(out.glob("*.png"))  # the paper's figures went with the report they belong to
     _no_partials(out)
     logs = _every_log_complete(out)
-    assert out / "sweep" / "delay_0.1" / "run.mcap" in logs and out / "paper" / "run.mcap" in logs
+    assert out / "sweep" / "runs" / _sweep_run_name(0.1) / "run.mcap" in logs and out / "paper" / "run.mcap" in logs
+    assert len(logs) < 1 + 5  # the sweep stopped: not every delay ran
 
 
 def test_a_signal_as_a_sweep_log_is_opened_leaves_no_unfinished_log(tmp_path):
-    """The signal lands before the run's own handler is in place: the log cannot be finished, so it goes."""
+    """The signal lands as a sweep run opens its log: that run finishes on its thread, its log complete."""
     out = tmp_path / "repro"
-    proc = _reproduce_signalled(out, "open:delay_0", "SIGTERM")
+    proc = _reproduce_signalled(out, f"open:{_sweep_run_name(0.0)}", "SIGTERM")
     assert proc.returncode == 143
-    one_line(proc.stderr, "reproduce interrupted by SIGTERM while running sweep/delay_0")
-    assert not (out / "sweep" / "delay_0" / "run.mcap").exists()
-    assert _every_log_complete(out) == [out / "paper" / "run.mcap"]
+    one_line(proc.stderr, "reproduce interrupted by SIGTERM while running the delay sweep")
+    logs = _every_log_complete(out)
+    assert out / "paper" / "run.mcap" in logs
     _no_partials(out)
 
 
