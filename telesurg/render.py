@@ -36,6 +36,7 @@ import imageio_ffmpeg
 import mujoco
 import numpy as np
 
+from telesurg import describe
 from telesurg.force_arrows import (  # noqa: F401  (FORCE_SCALE, ARROW_MIN_LENGTH: part of this module's API)
     ARROW_MIN_LENGTH,
     FORCE_SCALE,
@@ -45,7 +46,7 @@ from telesurg.force_arrows import (  # noqa: F401  (FORCE_SCALE, ARROW_MIN_LENGT
     tip_forces,
 )
 from telesurg.mcaplog import LogError, read_pose_log, read_state_log, resolve_log_path
-from telesurg.outputs import OutputError, check_output_file, partial_path
+from telesurg.outputs import OutputError, atomic_path, check_output_file, partial_path
 
 DEFAULT_CAMERA = "video"  # the MJCF camera used unless --camera says otherwise
 FREE_CAMERA = "free"  # MuJoCo's free camera, framed by the MJCF's <statistic> and <global>
@@ -69,6 +70,8 @@ TRAY_HALF_THICKNESS = 0.012  # m
 COLUMN_HALF_WIDTH = 0.06  # m, like the arms' pedestals
 TISSUE_THICKNESS = 0.14  # m, drawn tissue from its stand to the surface under the tip at t = 0
 DENT_RADIUS = 0.055  # m, standard deviation of the drawn dent around the slave tip
+#: The tissue surface's colour flushes with a(t): this much brighter at its peak, darker at its trough.
+PULSE_GAIN = 0.22
 
 
 class RenderError(RuntimeError):
@@ -130,29 +133,11 @@ def render_video(
     temporary file first, so ``out`` is either complete or untouched.
     """
     settings.check()
-    path = resolve_log_path(run)
-    poses = read_pose_log(path)
-    states = read_state_log(path)
-    try:
-        scenario = states.scenario()
-    except (KeyError, ValueError, TypeError) as exc:
-        raise LogError(f"{path}: no readable scenario metadata ({type(exc).__name__}: {exc})") from None
+    path, poses, states, scenario, model = _load_replay(run)
     check_pose_rate(poses.t, settings.fps, settings.speed, path)
-    try:
-        model = mujoco.MjModel.from_xml_string(poses.model_xml())
-    except ValueError as exc:
-        raise LogError(f"{path}: model.xml does not compile ({exc})".replace("\n", " ")) from None
-    if poses.qpos.shape[1] != model.nq:
-        raise LogError(f"{path}: /telesurg/pose holds {poses.qpos.shape[1]} joint positions, "
-                       f"model.xml has nq = {model.nq}")
 
     times = frame_times(poses.t[0], poses.t[-1], settings.fps, settings.speed)
-    qpos = resample(poses.t, poses.qpos, times)
-    # The force on each tip (F_h, -F_e), as the Foxglove scene draws it: telesurg.force_arrows.
-    forces_master, forces_slave = tip_forces(resample(states.t, states["operator_force"], times),
-                                             resample(states.t, states["tissue_force"], times))
-    sync = np.linalg.norm(resample(states.t, states["sync_error"], times), axis=1)
-    delays = (scenario.channel.forward_delay, scenario.channel.backward_delay)
+    replay = Replay(poses, states, scenario, times, settings.speed)
 
     out_path = Path(out) if out is not None else path.parent / "video.mp4"
     partial = partial_path(out_path)
@@ -160,19 +145,15 @@ def render_video(
     backend = os.environ.get("MUJOCO_GL", "egl").lower()
     start = time.perf_counter()
     try:
-        scene = OffscreenScene(model, settings.width, settings.height, settings.camera,
-                               attached=scenario.tissue.contact == "attached",
-                               rest_height=float(poses.tissue_position[0, 2]))
+        scene = replay.scene(model, settings.width, settings.height, settings.camera)
     except BaseException:
         partial.unlink(missing_ok=True)
         raise
     bar = _progress(len(times), progress)
     try:
         with _Encoder(partial, settings.width, settings.height, settings.fps) as encoder:
-            for i, t in enumerate(times):
-                frame = scene.frame(qpos[i], forces_master[i], forces_slave[i],
-                                    overlay_text(t, delays, sync[i], settings.speed))
-                encoder.write(frame)
+            for i in range(len(times)):
+                encoder.write(replay.frame(scene, i))
                 if bar is not None:
                     bar.update()
         os.replace(partial, out_path)
@@ -182,6 +163,81 @@ def render_video(
             bar.close()
         partial.unlink(missing_ok=True)
     return RenderResult(out_path, len(times), time.perf_counter() - start, backend)
+
+
+def _load_replay(run: str | Path):
+    """(path, poses, states, scenario, model) of a run's log; LogError when it cannot be replayed."""
+    path = resolve_log_path(run)
+    poses = read_pose_log(path)
+    states = read_state_log(path)
+    try:
+        scenario = states.scenario()
+    except (KeyError, ValueError, TypeError) as exc:
+        raise LogError(f"{path}: no readable scenario metadata ({type(exc).__name__}: {exc})") from None
+    try:
+        model = mujoco.MjModel.from_xml_string(poses.model_xml())
+    except ValueError as exc:
+        raise LogError(f"{path}: model.xml does not compile ({exc})".replace("\n", " ")) from None
+    if poses.qpos.shape[1] != model.nq:
+        raise LogError(f"{path}: /telesurg/pose holds {poses.qpos.shape[1]} joint positions, "
+                       f"model.xml has nq = {model.nq}")
+
+    return path, poses, states, scenario, model
+
+
+class Replay:
+    """What each frame shows, resampled from the log at the frames' sim times (module doc)."""
+
+    def __init__(self, poses, states, scenario, times: np.ndarray, speed: float = 1.0) -> None:
+        self.times, self.speed = times, speed
+        self.qpos = resample(poses.t, poses.qpos, times)
+        # The force on each tip (F_h, -F_e), as the Foxglove scene draws it: telesurg.force_arrows.
+        self.forces_master, self.forces_slave = tip_forces(resample(states.t, states["operator_force"], times),
+                                                           resample(states.t, states["tissue_force"], times))
+        self.sync = np.linalg.norm(resample(states.t, states["sync_error"], times), axis=1)
+        self.delays = (scenario.channel.forward_delay, scenario.channel.backward_delay)
+        # a(t)'s peak over the whole run, so a still pulses as the video does at that time.
+        heart = heart_motion(scenario, np.concatenate([times, states.t]))
+        n = len(times)
+        self.beats = None if heart is None else heart[1][:n]
+        self.pulses = None if heart is None else pulse_fractions(heart[0])[:n]
+        unilateral = scenario.tissue.contact == "unilateral"
+        self.depth = (resample(states.t, states["penetration"], times)[:, 0]
+                      if unilateral and "penetration" in states.fields else None)
+        self.rows = [("law", describe.short_law(scenario)), ("tissue", describe.short_tissue(scenario))]
+        self.attached = scenario.tissue.contact == "attached"
+        self.rest_height = float(poses.tissue_position[0, 2])
+
+    def overlay(self, i: int) -> tuple[str, str]:
+        depth = [("penetration", f"{self.depth[i] * 1e3:.2f} mm")] if self.depth is not None else []
+        return overlay_text(float(self.times[i]), self.delays, float(self.sync[i]), self.speed,
+                            self.rows + depth)
+
+    def scene(self, model: mujoco.MjModel, width: int, height: int, camera: str | None) -> OffscreenScene:
+        return OffscreenScene(model, width, height, camera, attached=self.attached, rest_height=self.rest_height)
+
+    def frame(self, scene: OffscreenScene, i: int) -> np.ndarray:
+        return scene.frame(self.qpos[i], self.forces_master[i], self.forces_slave[i], self.overlay(i),
+                           beat=None if self.beats is None else float(self.beats[i]),
+                           pulse=None if self.pulses is None else float(self.pulses[i]))
+
+
+def render_still(run: str | Path, t: float, out: str | Path, settings: VideoSettings = VideoSettings()) -> Path:
+    """One frame of the video at sim time t (clipped to the log), as a PNG: for a look without a video."""
+    import matplotlib.image
+
+    settings.check()
+    _, poses, states, scenario, model = _load_replay(run)
+    replay = Replay(poses, states, scenario, np.array([min(max(t, poses.t[0]), poses.t[-1])]))
+    scene = replay.scene(model, settings.width, settings.height, settings.camera)
+    try:
+        frame = replay.frame(scene, 0).copy()
+    finally:
+        scene.close()
+    out = Path(out)
+    with atomic_path(out) as partial:
+        matplotlib.image.imsave(partial, frame, format="png")
+    return out
 
 
 def _claim_output(out: Path, partial: Path) -> None:
@@ -215,11 +271,51 @@ def check_pose_rate(t: np.ndarray, fps: float, speed: float, path: Path) -> None
             f"--set simulation.pose_rate={math.ceil(needed):d})")
 
 
-def overlay_text(t: float, delays: tuple[float, float], sync_norm: float, speed: float) -> tuple[str, str]:
-    """Left and right columns of the top-left overlay."""
+def overlay_text(t: float, delays: tuple[float, float], sync_norm: float, speed: float,
+                 extra: list[tuple[str, str]] = ()) -> tuple[str, str]:
+    """Left and right columns of the top-left overlay; ``extra`` (label, value) rows go below
+    (the video's: the control law, the tissue, and the penetration in unilateral contact)."""
     rate = "" if speed == 1.0 else f"   ({speed:g}x)"
-    return ("sim time\ndelay T_f / T_b\n|sync error|",
-            f"{t:6.2f} s{rate}\n{delays[0] * 1e3:g} / {delays[1] * 1e3:g} ms\n{sync_norm:.4f} rad")
+    labels = ["sim time", "delay T_f / T_b", "|sync error|", *(label for label, _ in extra)]
+    values = [f"{t:6.2f} s{rate}", f"{delays[0] * 1e3:g} / {delays[1] * 1e3:g} ms", f"{sync_norm:.4f} rad",
+              *(value for _, value in extra)]
+    return "\n".join(labels), "\n".join(values)
+
+
+def heart_motion(scenario, times: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """(a(t) in N, w_s(t) in m) at ``times``, from the scenario's motion kernel (MODELS.md 4): the
+    active force and the heart surface's displacement, what the video's tissue dome pulses with and
+    rises and falls by in either contact mode. None for a tissue of the user's own (its surface is
+    then read from the logged tissue body)."""
+    from telesurg import motion
+    from telesurg.scenario import is_import_path
+
+    if is_import_path(scenario.tissue.model):
+        return None
+    chosen = motion.MOTIONS[scenario.tissue.motion]
+    params = chosen.pack(scenario.tissue)
+    values = np.array([motion.motion(chosen.CODE, params, 0, float(t))[:2] for t in times]).reshape(-1, 2)
+    return values[:, 0], values[:, 1]
+
+
+def surface_beat(scenario, times: np.ndarray) -> np.ndarray | None:
+    """w_s(t) (m) at ``times`` (:func:`heart_motion`), None for a tissue of the user's own."""
+    motion = heart_motion(scenario, times)
+    return None if motion is None else motion[1]
+
+
+def pulse_fractions(active: np.ndarray) -> np.ndarray:
+    """a(t) over its largest magnitude, in [-1, 1] (zeros when a is zero throughout)."""
+    peak = float(np.max(np.abs(active))) if len(active) else 0.0
+    return np.asarray(active, dtype=float) / peak if peak > 0 else np.zeros(len(active))
+
+
+def pulse_colour(rgba, fraction: float) -> tuple[float, float, float, float]:
+    """The tissue surface's colour at a(t) = fraction of its peak: PULSE_GAIN brighter at the peak,
+    as much darker at the trough (the flush of a beating heart)."""
+    gain = 1.0 + PULSE_GAIN * max(-1.0, min(1.0, fraction))
+    r, g, b, a = (float(v) for v in rgba)
+    return (min(1.0, r * gain), min(1.0, g * gain), min(1.0, b * gain), a)
 
 
 def _progress(total: int, enabled: bool | None):
@@ -381,19 +477,31 @@ class OffscreenScene:
         floor = _optional_id(model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
         self._floor_height = float(model.geom_pos[floor][2]) if floor is not None else None
         self._stand_top = rest_height
+        material = int(model.geom_matid[self._surface.geom]) if self._surface is not None else -1
+        self._surface_material = material if material >= 0 else None
+        self._surface_rgba = tuple(model.mat_rgba[material]) if material >= 0 else None
         pedestal = _optional_id(model, mujoco.mjtObj.mjOBJ_MATERIAL, "pedestal")
         self._column_colour = tuple(model.mat_rgba[pedestal]) if pedestal is not None else TRAY_COLOUR
 
     def frame(self, qpos: np.ndarray, force_master: np.ndarray, force_slave: np.ndarray,
-              overlay: tuple[str, str]) -> np.ndarray:
-        """Render one frame: (height, width, 3) uint8, top row first (overwritten by the next call)."""
+              overlay: tuple[str, str], beat: float | None = None, pulse: float | None = None) -> np.ndarray:
+        """Render one frame: (height, width, 3) uint8, top row first (overwritten by the next call).
+
+        ``beat`` is the heart surface's displacement w_s(t) (m, :func:`heart_motion`): the dome's
+        top is drawn at rest_height + beat. None: at the logged tissue body's height (unilateral)
+        or at rest (attached). ``pulse`` is a(t) over its peak (:func:`pulse_fractions`): the
+        surface's colour flushes with it (:func:`pulse_colour`); None keeps the material's colour.
+        """
         m, d = self.model, self.data
         d.qpos[:] = qpos
         mujoco.mj_kinematics(m, d)
         mujoco.mj_comPos(m, d)
         mujoco.mj_camlight(m, d)
         if self._surface is not None:
-            self._shape_tissue()
+            self._shape_tissue(beat)
+            if self._surface_material is not None:
+                m.mat_rgba[self._surface_material] = (self._surface_rgba if pulse is None
+                                                      else pulse_colour(self._surface_rgba, pulse))
         mujoco.mjv_updateScene(m, d, self.option, self._perturb, self.camera,
                                mujoco.mjtCatBit.mjCAT_ALL, self.scene)
         if self._surface is not None and self._floor_height is not None:
@@ -420,8 +528,9 @@ class OffscreenScene:
         self.context.free()
         self._gl.free()
 
-    def _shape_tissue(self) -> None:
-        """Write the tissue surface for this frame: at rest, beating (unilateral) and dented under the tip."""
+    def _shape_tissue(self, beat: float | None) -> None:
+        """Write the tissue surface for this frame: beating with the heart motion, and under the tip
+        dented (or, attached, pulled up) to the tip."""
         s, m, d = self._surface, self.model, self.data
         body = d.xpos[m.geom_bodyid[s.geom]]
         lowered = self._tip_radius  # draw the surface under the tip ball, not through its centre
@@ -430,10 +539,13 @@ class OffscreenScene:
         # so its side walls stay hidden in the stand; the heights below are world heights anyway.
         d.geom_xpos[s.geom][2] = self._stand_top - 0.5 * TRAY_HALF_THICKNESS
         tip = d.site_xpos[self._tips[1]] if self._tips[1] is not None else body
-        if self.attached:  # the surface follows the tip (the tissue body is servoed to it)
-            level, contact = self.rest_height, body[2]
-        else:  # the heart surface beats; the tip dents it only while pressing in
-            level, contact = body[2], min(body[2], tip[2])
+        if beat is not None:  # the heart surface, as the physics has it (MODELS.md 3-4)
+            level = self.rest_height + beat
+        else:  # a tissue of the user's own: its logged body height (unilateral), else at rest
+            level = self.rest_height if self.attached else body[2]
+        # Attached, the surface under the tip is at the tip, whichever way it moves; unilateral, the
+        # tip dents the surface only while pressing in.
+        contact = tip[2] if self.attached else min(level, tip[2])
         heights = tissue_heights(s.x, s.y, TISSUE_THICKNESS, self.rest_height - lowered, level - lowered,
                                  contact - lowered, tip[0] - d.geom_xpos[s.geom][0], DENT_RADIUS)
         elevation = (heights - d.geom_xpos[s.geom][2]) / s.elevation_range

@@ -21,12 +21,12 @@ from telesurg.render import (
     ARROW_DRAWN_FRACTION,
     FORCE_SCALE,
     OffscreenScene,
+    Replay,
     VideoSettings,
     arrow_segment,
     ffmpeg_error_line,
     font_scale,
     frame_times,
-    overlay_text,
     project,
     render_video,
     resample,
@@ -118,21 +118,21 @@ def test_each_video_frame_shows_the_logged_arm_pose(video, run_dir):
     _, _, frames = video
     scene, poses, states, scenario = _scene(run_dir)
     times = frame_times(poses.t[0], poses.t[-1], FPS, 1.0)
+    replay = Replay(poses, states, scenario, times)
     qpos = resample(poses.t, poses.qpos, times)
     fm = resample(states.t, states["operator_force"], times)
     fs = -resample(states.t, states["tissue_force"], times)
-    sync = np.linalg.norm(resample(states.t, states["sync_error"], times), axis=1)
-    delays = (scenario.channel.forward_delay, scenario.channel.backward_delay)
     arms = slice(0, 4)  # master shoulder, elbow, slave shoulder, elbow
     moved = np.abs(qpos[:, arms] - qpos[0, arms]).max(axis=1)
     try:
         checked = 0
         for i in np.flatnonzero(moved > 0.2)[::8]:
-            text = overlay_text(times[i], delays, sync[i], 1.0)
-            logged = scene.frame(qpos[i], fm[i], fs[i], text).astype(int)
+            text = replay.overlay(i)
+            heart = {"beat": float(replay.beats[i]), "pulse": float(replay.pulses[i])}
+            logged = scene.frame(qpos[i], fm[i], fs[i], text, **heart).astype(int)
             frozen_q = qpos[i].copy()
             frozen_q[arms] = qpos[0, arms]  # the arms where they started; tissue, forces, text as logged
-            frozen = scene.frame(frozen_q, fm[i], fs[i], text).astype(int)
+            frozen = scene.frame(frozen_q, fm[i], fs[i], text, **heart).astype(int)
             # Where the arm pose alone changes the picture, the video must look like the logged pose.
             where = np.abs(logged - frozen).max(axis=2) > 40
             assert where.sum() > 100, (i, where.sum())

@@ -51,9 +51,13 @@ def tissue_force(P, p, S, s, x, y, vx, vy, a, surface, surface_rate):
     """F_e(k) = (F_x, F_y) (N) for the slave tip at (x, y), (vx, vy); advances the model.
 
     ``surface`` and ``surface_rate`` are the motion's surface displacement w_s(t_k)
-    and its derivative (unilateral contact only). Also records the drawn tissue
-    height (tip height when attached, surface height when unilateral), the
-    penetration and whether the tip is in contact.
+    and its derivative (the physics uses them in unilateral contact only). Also
+    records the penetration, whether the tip is in contact, and the drawn tissue
+    height HEIGHT, which the tissue body is servoed to (the 3D scene and video
+    show it; nothing physical reads it): unilateral, the surface height;
+    attached, the tip height plus w_s(t_k), so the tissue body beats with the
+    motion's waveform (the same w(t) as a(t) for ``cardiac`` and the paper's
+    sinusoid) around the tip it stays attached to.
     """
     if S[s + STARTED] == 0.0:
         S[s + STARTED] = 1.0
@@ -66,7 +70,7 @@ def tissue_force(P, p, S, s, x, y, vx, vy, a, surface, surface_rate):
     if P[p + MODE] == 0.0:
         fx = model_force(code, P, m, S, s + AXES, x - S[s + ORIGIN_X], vx, a)
         fy = model_force(code, P, m, S, s + AXES + axis, y - S[s + ORIGIN_Y], vy, a)
-        S[s + HEIGHT] = y
+        S[s + HEIGHT] = y + surface
         return fx, fy
     height = S[s + TIP0] + P[p + OFFSET] + surface
     S[s + HEIGHT] = height

@@ -1,0 +1,103 @@
+"""What a run was, in words: the law, network, tissue, motion and operator a scenario chose.
+
+`telesurg report` and `telesurg render` both describe a logged run from its
+scenario alone with these lines, so a custom law, a unilateral contact or a
+cardiac motion is named as it ran, never as the paper's.
+"""
+
+from __future__ import annotations
+
+from telesurg.scenario import Scenario, is_import_path
+
+PAPER_LAW = "adaptive"
+
+
+def law(s: Scenario) -> str:
+    name = s.controller.law
+    if is_import_path(name):
+        return f"custom law {name} (imported)"
+    if name == PAPER_LAW:
+        leak = f", leakage {s.controller.leakage:g} 1/s" if s.controller.leakage else ""
+        return f"adaptive (the paper's){leak}"
+    return name
+
+
+def network(s: Scenario) -> str:
+    c = s.channel
+    if is_import_path(c.model):
+        return f"custom channel {c.model} (imported)"
+    parts = []
+    if c.forward_trace_ms or c.backward_trace_ms:
+        parts.append("traced delays" + ("" if c.forward_trace_ms and c.backward_trace_ms else " (one way)"))
+    ms = f"{c.forward_delay * 1e3:g} / {c.backward_delay * 1e3:g} ms"
+    parts.append(f"base {ms}" if c.random or c.delay_amplitude else f"constant {ms}")
+    if c.delay_amplitude:
+        parts.append(f"+ {c.delay_amplitude * 1e3:g} ms sin(2 pi {c.delay_frequency:g} t)")
+    if c.jitter != "none":
+        parts.append(f"{c.jitter} jitter {c.jitter_scale * 1e3:g} ms")
+    if c.loss == "bernoulli":
+        parts.append(f"bernoulli loss {c.loss_rate:.3g}")
+    elif c.loss == "gilbert_elliott":
+        parts.append(f"Gilbert-Elliott loss (p {c.ge_good_to_bad:g}, r {c.ge_bad_to_good:g})")
+    if c.playout_delay:
+        parts.append(f"playout {c.playout_delay * 1e3:g} ms")
+    text = ", ".join(parts)
+    return f"{c.preset} preset: {text}" if c.preset != "none" else text
+
+
+def tissue(s: Scenario) -> str:
+    t = s.tissue
+    model = f"custom tissue {t.model} (imported)" if is_import_path(t.model) else t.model.replace("_", "-")
+    if t.contact == "attached":
+        return f"{model}, attached to the tip (the paper's contact)"
+    where = ("at the tip's start" if t.surface_offset == 0 else
+             f"{t.surface_offset * 1e3:g} mm above the tip's start (the tip starts inside)" if t.surface_offset > 0
+             else f"{-t.surface_offset * 1e3:g} mm below the tip's start (a gap)")
+    return f"{model}, unilateral contact, rest surface {where}"
+
+
+def motion(s: Scenario) -> str:
+    t = s.tissue
+    if t.motion == "cardiac":
+        return (f"cardiac: heart {t.heart_rate:g} Hz ({t.heart_rate * 60:g} bpm), respiration "
+                f"{t.respiration_rate:g} Hz; a(t) = {t.active_amplitude:g} N w(t), surface "
+                f"{t.surface_amplitude * 1e3:g} mm w(t)")
+    return (f"sinusoid: a(t) = {t.active_amplitude:g} N sin({t.active_omega:g} t), surface "
+            f"{t.surface_amplitude * 1e3:g} mm sin({t.surface_omega:g} t)")
+
+
+def operator(s: Scenario) -> str:
+    o = s.operator
+    if is_import_path(o.model):
+        return f"custom operator {o.model} (imported)"
+    if o.intent == "waypoints":
+        w = o.waypoints
+        deepest = min((p[2] for p in w), default=0.0)
+        return (f"waypoints: {len(w)} tip targets over {w[-1][0]:g} s" if w else "waypoints: none") + (
+            f", down to {-deepest * 1e3:g} mm below the start" if deepest < 0 else "")
+    d = o.intent_direction
+    return f"sinusoid: F* = {o.intent_amplitude:g} N sin({o.intent_omega:g} t) [{d[0]:g}, {d[1]:g}]"
+
+
+def engine(s: Scenario) -> str:
+    sim = s.simulation
+    return f"{sim.engine} engine, {sim.integrator}, dt {sim.timestep * 1e3:g} ms, {sim.duration:g} s"
+
+
+def describe(s: Scenario) -> list[tuple[str, str]]:
+    """(what, description) rows: control law, network, tissue, motion, operator, simulation."""
+    return [("control law", law(s)), ("network", network(s)), ("tissue", tissue(s)),
+            ("heart motion", motion(s)), ("operator", operator(s)), ("simulation", engine(s))]
+
+
+def short_tissue(s: Scenario) -> str:
+    """One short line for the video overlay: model, contact, motion."""
+    t = s.tissue
+    model = t.model.rpartition(":")[2] if is_import_path(t.model) else t.model.replace("_", "-")
+    beat = f"cardiac {t.heart_rate * 60:g} bpm" if t.motion == "cardiac" else "sinusoid"
+    return f"{model}, {t.contact}, {beat}"
+
+
+def short_law(s: Scenario) -> str:
+    name = s.controller.law
+    return name.rpartition(":")[2] + " (custom)" if is_import_path(name) else name
