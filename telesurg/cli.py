@@ -79,9 +79,10 @@ def _parser() -> argparse.ArgumentParser:
     bar.add_argument("--progress", dest="progress", action="store_true", default=None,
                      help="show a progress bar even when not on a terminal")
     bar.add_argument("--no-progress", dest="progress", action="store_false")
-    report = sub.add_parser("report", help="draw the paper's figures and measure its claims from a log",
-                            description="Figures 4-9, tip paths, tissue hysteresis and report.md, "
-                                        "from a run's MCAP log alone.")
+    report = sub.add_parser("report", help="draw a run's figures, metrics and (adaptive law) the paper's claims",
+                            description="Figures 4-9, tip paths, tissue hysteresis, tissue force, network "
+                                        "ages and report.md (the run, its metrics, and for the adaptive "
+                                        "law the paper's claims), from a run's MCAP log alone.")
     report.add_argument("run", help="run directory or .mcap file")
     report.add_argument("--out", help="output directory (default: RUN's directory/report)")
     report.add_argument("--format", choices=("png", "svg", "pdf"), default="png")
@@ -275,7 +276,10 @@ def _report(args: argparse.Namespace) -> int:
     except Exception as exc:  # a log the figures cannot be drawn from, a full disk, a bug: one line
         return _fail(f"report failed: {type(exc).__name__}: {exc}; no report was written to {out}", 1)
     print(f"wrote {len(result.figures)} figures and {result.markdown_path}")
-    if result.status is not None and result.status.claims_note():
+    if result.law and result.law != "adaptive":
+        print(f"note: law {result.law}: a metrics table, no verdicts on the paper's claims (they are about "
+              "its adaptive law)")
+    elif result.status is not None and result.status.claims_note():
         print(f"note: {result.status.claims_note()}: every verdict is n/a")
     return 0
 

@@ -1,7 +1,14 @@
-"""The paper's Figs. 4-9 and two of our own, drawn from a run's log with matplotlib.
+"""The paper's Figs. 4-9 and four of our own, drawn from a run's log with matplotlib.
 
-Everything here reads a :class:`telesurg.mcaplog.StateLog`; nothing touches
-the simulator, so a log sent by a colleague gives the same figures.
+Ours: the tip paths, the tissue's force against its deformation (attached) or
+penetration (unilateral), the tissue force |F_e| against metrics.force_limit
+(with the penetration in unilateral contact), and the network's sample ages
+with the lost packets marked. Fig. 9 (parameter estimates) is drawn only for
+a law that logs theta_hat (the adaptive one).
+
+Everything here reads a :class:`telesurg.mcaplog.StateLog` (and the scenario
+it holds); nothing touches the simulator, so a log sent by a colleague gives
+the same figures.
 """
 
 from __future__ import annotations
@@ -39,8 +46,11 @@ FIGURES = {
     "fig8_forces": "Fig. 8: operator and environment forces",
     "fig9_parameters": "Fig. 9: parameter estimates",
     "tip_paths": "Tip paths in the arm's plane",
-    "tissue_hysteresis": "Tissue force against penetration",
+    "tissue_hysteresis": "Tissue force against deformation or penetration",
+    "tissue_force": "Tissue force |F_e| against the force limit",
+    "network_ages": "Network: sample ages, lost packets marked",
 }
+LIMIT, LOST = "#b8860b", "#7a1fa2"
 
 
 def _joint_pair(log: StateLog, title: str, master: np.ndarray, slave: np.ndarray, unit: str):
@@ -134,7 +144,18 @@ def penetration(log: StateLog) -> tuple[np.ndarray, str]:
     return y[0] - y, "deformation, the attached tip's downward displacement (mm)"
 
 
+def unilateral(log: StateLog) -> bool:
+    """Whether the log's run had unilateral contact (its penetration is logged)."""
+    return "penetration" in log.fields
+
+
+def hysteresis_title(log: StateLog) -> str:
+    return ("Tissue force against penetration (unilateral contact)" if unilateral(log) else
+            "Tissue force against deformation (attached tissue)")
+
+
 def _hysteresis(log: StateLog, title: str):
+    title = hysteresis_title(log)
     fig, ax = plt.subplots(figsize=FIGURE_SIZE)
     depth, label = penetration(log)
     depth = depth * 1e3
@@ -149,8 +170,107 @@ def _hysteresis(log: StateLog, title: str):
     return fig
 
 
+def force_magnitude(log: StateLog) -> np.ndarray:
+    """|F_e| per logged sample (N), the Euclidean norm of the 2-vector (MODELS.md 6)."""
+    return np.linalg.norm(log["tissue_force"], axis=1)
+
+
+def _tissue_force(log: StateLog, title: str):
+    s = log.scenario()
+    limit = s.metrics.force_limit
+    force = force_magnitude(log)
+    contact = unilateral(log)
+    fig, axes = plt.subplots(2 if contact else 1, 1, figsize=FIGURE_SIZE, sharex=True, squeeze=False)
+    ax = axes[0, 0]
+    ax.plot(log.t, force, color=SLAVE, label=r"$|F_e|$")
+    ax.axhline(limit, color=LIMIT, linestyle="--", linewidth=1.1, label=f"force limit {limit:g} N")
+    ax.fill_between(log.t, limit, force, where=force > limit, color=SLAVE, alpha=0.15, linewidth=0,
+                    label="above the limit")
+    above = float(np.sum(force[:-1] > limit)) / s.simulation.log_rate  # the samples' share of the run
+    ax.set_ylabel("tissue force (N)")
+    ax.set_title(f"{title}: peak {force.max():.3g} N, about {above:.3g} s above the limit", fontsize=9)
+    ax.legend(loc="upper right")
+    if contact:
+        depth = log["penetration"] * 1e3
+        bx = axes[1, 0]
+        bx.plot(log.t, depth, color=MASTER, label="penetration, surface minus tip")
+        bx.fill_between(log.t, 0.0, depth, where=depth > 0, color=MASTER, alpha=0.15, linewidth=0,
+                        label="in contact")
+        bx.axhline(0.0, color="0.4", linewidth=0.8)
+        bx.set_ylabel("penetration (mm)")
+        bx.legend(loc="upper right")
+    axes[-1, 0].set_xlabel("time (s)")
+    return fig
+
+
+def lost_packet_times(log: StateLog, direction: str) -> np.ndarray | None:
+    """Send times (s) of the packets lost in one direction, from the scenario's draws (MODELS.md 2,
+    telesurg.network.draws); None when they cannot be known (a channel of the user's own)."""
+    from telesurg.network.draws import packet_draws
+    from telesurg.scenario import is_import_path
+
+    s = log.scenario()
+    c = s.channel
+    if is_import_path(c.model):
+        return None
+    if not c.random:
+        return np.zeros(0)
+    dt = s.simulation.timestep
+    period = round(c.send_period / dt) if c.send_period is not None else 1
+    packets = s.steps // period + 1
+    draws = packet_draws(c, direction, packets)
+    if c.trace_ms(direction):  # a trace is cycled over the packets
+        draws = np.resize(draws, packets)
+    return np.flatnonzero(np.isnan(draws)) * period * dt
+
+
+def _network(log: StateLog, title: str):
+    s = log.scenario()
+    fig, axes = plt.subplots(2, 1, figsize=FIGURE_SIZE, sharex=True)
+    for ax, direction, color in zip(axes, ("forward", "backward"), (MASTER, SLAVE)):
+        key = f"{direction}_age"
+        arrow = "master to slave" if direction == "forward" else "slave to master"
+        if key in log.fields:
+            ax.plot(log.t, log[key] * 1e3, color=color, linewidth=0.9, label=f"{direction} ({arrow}) sample age")
+        else:
+            ax.text(0.5, 0.5, "this log holds no sample ages", transform=ax.transAxes, ha="center")
+        base = getattr(s.channel, f"{direction}_delay")
+        if not s.channel.trace_ms(direction):
+            ax.axhline(base * 1e3, color="0.4", linestyle="--", linewidth=0.8, label=f"base delay {base * 1e3:g} ms")
+        lost = lost_packet_times(log, direction)
+        if lost is not None and lost.size:
+            lost = lost[lost <= log.t[-1]]
+            ax.plot(lost, np.zeros_like(lost), "|", color=LOST, markersize=9, markeredgewidth=0.8,
+                    label=f"lost packets ({lost.size})")
+        elif lost is None:
+            ax.text(0.99, 0.04, "losses of a custom channel are not known", transform=ax.transAxes,
+                    ha="right", fontsize=7, color="0.4")
+        elif not s.channel.random:
+            ax.text(0.99, 0.04, "no loss model: every packet arrives", transform=ax.transAxes,
+                    ha="right", fontsize=7, color="0.4")
+        else:
+            ax.text(0.99, 0.04, "no packet lost", transform=ax.transAxes, ha="right", fontsize=7, color="0.4")
+        ax.set_ylabel("age (ms)")
+        top = max(ax.get_ylim()[1], 1e-3)
+        ax.set_ylim(-0.06 * top, 1.4 * top)  # headroom for the legend
+        ax.legend(loc="upper right", ncol=3, fontsize=7)
+    axes[-1].set_xlabel("time (s)")
+    fig.suptitle(title)
+    return fig
+
+
+def has_parameters(log: StateLog) -> bool:
+    """Whether the log holds theta_hat (the adaptive law's estimates): what Fig. 9 plots."""
+    return "master.theta_hat" in log.fields and "slave.theta_hat" in log.fields
+
+
+def figure_names(log: StateLog) -> list[str]:
+    """The FIGURES this log gives: all, less Fig. 9 when no estimates were logged."""
+    return [name for name in FIGURES if name != "fig9_parameters" or has_parameters(log)]
+
+
 def draw_figures(log: StateLog, out_dir: str | Path, fmt: Format = "png") -> list[Path]:
-    """Write every figure of FIGURES into out_dir; return their paths."""
+    """Write every figure of :func:`figure_names` into out_dir; return their paths."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     makers = {
@@ -162,11 +282,13 @@ def draw_figures(log: StateLog, out_dir: str | Path, fmt: Format = "png") -> lis
         "fig9_parameters": lambda t: _parameters(log, t),
         "tip_paths": lambda t: _tip_paths(log, t),
         "tissue_hysteresis": lambda t: _hysteresis(log, t),
+        "tissue_force": lambda t: _tissue_force(log, t),
+        "network_ages": lambda t: _network(log, t),
     }
     paths = []
     with plt.rc_context(STYLE):
-        for name, title in FIGURES.items():
-            fig = makers[name](title)
+        for name in figure_names(log):
+            fig = makers[name](FIGURES[name])
             try:
                 fig.tight_layout()
                 path = out / f"{name}.{fmt}"

@@ -17,6 +17,13 @@ Measures (defined once here, quoted in report.md):
   e_m = q_s(t - T_b) - q_m(t), e_s = q_m(t - T_f) - q_s(t) (NOTES.md, eq. 11);
   the peak is its max over the run, the ultimate sup its max over the final 5 s.
 
+The claims are the paper's, about its adaptive law: a run of any other law
+(pd, passive_pd, wave, or a law of the user's own) gets no verdicts, only the
+metrics table (MODELS.md section 6), which every report has: from the
+summary.json beside the log when it tells of this run, else recomputed from
+the log's samples (:func:`log_metrics`). report.md opens with what the run
+was (:mod:`telesurg.describe`).
+
 Everything is computed from the MCAP log; nothing here runs the simulator
 except :func:`reproduce`, which runs the scenarios and then reads their logs
 like any other.
@@ -34,14 +41,26 @@ from pathlib import Path
 
 import numpy as np
 
-from telesurg.dynamics import theta_from_masses
-from telesurg.figures import FIGURES, Format, draw_delay_sweep, draw_figures, velocity_error
+from telesurg import describe
+from telesurg.dynamics import theta_from_masses, tip_jacobian
+from telesurg.figures import (
+    FIGURES,
+    Format,
+    draw_delay_sweep,
+    draw_figures,
+    force_magnitude,
+    lost_packet_times,
+    velocity_error,
+)
 from telesurg.mcaplog import LogError, StateLog, read_state_log, resolve_log_path
 from telesurg.metrics import (
+    SETTLING_FRACTION,
     ULTIMATE_WINDOW,
     delayed,
     final_window,
     parameter_settling_time,
+    rms,
+    settling_time,
     settling_time_to,
     state_norm,
 )
@@ -275,8 +294,10 @@ def theorem2_claim(bound: UltimateBound, measured_ultimate: float, measured_peak
         "the measured state leaves the computed bound: check the choices")
 
 
-def markdown(claims: list[Claim], title: str, extra: str = "", status: str = "") -> str:
-    lines = [f"# {title}", ""]
+def markdown(claims: list[Claim], title: str, extra: str = "", status: str = "", heading: str = "#") -> str:
+    """The claims table under ``heading title``, then why some differ or are n/a (one level down)."""
+    lines = [f"{heading} {title}", ""]
+    sub = heading + "#"
     if status:
         lines += [f"**{status}**", ""]
     lines += ["| claim | measured | definition | verdict |", "|---|---|---|---|"]
@@ -284,16 +305,190 @@ def markdown(claims: list[Claim], title: str, extra: str = "", status: str = "")
         lines.append(f"| {c.claim} | {c.measured} | {c.definition} | **{c.verdict}** |")
     notes = [c for c in claims if c.note and c.agrees is not None]
     if notes:
-        lines += ["", "## Where the simulation differs from the paper, and why", ""]
+        lines += ["", f"{sub} Where the simulation differs from the paper, and why", ""]
         lines += [f"- **{c.claim}** -- {c.note}" for c in notes]
     unmeasured = [c for c in claims if c.agrees is None]
     if unmeasured and len(unmeasured) == len(claims) and len({c.note for c in claims}) == 1:
-        lines += ["", "## Why the verdicts are n/a", "",
+        lines += ["", f"{sub} Why the verdicts are n/a", "",
                   unmeasured[0].note.replace("this claim", "any of these claims")]
     elif unmeasured:
-        lines += ["", "## Why some verdicts are n/a", ""]
+        lines += ["", f"{sub} Why some verdicts are n/a", ""]
         lines += [f"- **{c.claim}** -- {c.note}" for c in unmeasured]
     return "\n".join(lines) + "\n" + (f"\n{extra}\n" if extra else "")
+
+
+# -- Metrics (MODELS.md section 6), for every run -----------------------------------------------
+
+
+def summary_beside(log: StateLog, log_path: str | Path | None) -> dict | None:
+    """summary.json beside the log, if it tells of this run: the same law, the same end time and the
+    same final sync error as the log's last sample (else None: it is another run's, or unreadable)."""
+    if log_path is None:
+        return None
+    try:
+        data = json.loads((Path(log_path).parent / "summary.json").read_text())
+        s = log.scenario()
+        same = (data["controller"]["law"] == s.controller.law
+                and abs(float(data["sim_time"]) - float(log.t[-1])) <= 0.5 * s.simulation.timestep
+                and np.allclose(data["sync_error"]["final"], log["sync_error"][-1], rtol=1e-12, atol=0.0)
+                and isinstance(data.get("tissue"), dict) and isinstance(data.get("network"), dict))
+    except (OSError, ValueError, KeyError, TypeError, IndexError):
+        return None
+    return data if same else None
+
+
+def log_metrics(log: StateLog) -> dict:
+    """summary.json's metrics (MODELS.md 6), recomputed from the log's samples alone.
+
+    Peaks, RMS and the sync error are over logged samples, as in summary.json;
+    what summary.json sums over every physics step (time above the limit, the
+    energies) or counts per step (sample ages, contact losses) is taken at the
+    logged samples instead, each sample standing for one log period. Packets
+    lost come from the scenario's draws; sent and stale are left unknown.
+    """
+    s = log.scenario()
+    t, e = log.t, log["sync_error"]
+    period = 1.0 / s.simulation.log_rate
+    steps = slice(0, -1) if t[-1] >= s.simulation.duration - 0.5 * s.simulation.timestep else slice(None)
+    force = force_magnitude(log)
+    limit = s.metrics.force_limit
+    contact = "penetration" in log.fields
+    tissue = {
+        "peak_force": float(force.max()), "rms_force": float(np.sqrt(np.mean(force * force))),
+        "force_limit": limit, "time_above_limit": float(np.sum(force[steps] > limit)) * period,
+        "peak_penetration": float(max(log["penetration"].max(), 0.0)) if contact else None,
+        "contact_losses": (int(np.sum((log["in_contact"][:-1] != 0) & (log["in_contact"][1:] == 0)))
+                           if contact and "in_contact" in log.fields else 0),
+        "passive": (s.tissue.damping >= s.tissue.stiffness * s.tissue.relaxation_time
+                    if s.tissue.model == "kelvin_boltzmann" else None),
+    }
+    power = {}
+    for side, key, arm in (("master", "operator_force", s.master), ("slave", "tissue_force", s.slave)):
+        q, dq = log[f"{side}.q"], log[f"{side}.dq"]
+        velocity = np.array([tip_jacobian(q[i], arm.l1, arm.l2) @ dq[i] for i in range(len(t))])
+        power[side] = np.sum(log[key] * velocity, axis=1)[steps]
+    net = np.cumsum(power["master"] - power["slave"]) * period
+    energy = {"operator_in": float(np.sum(power["master"]) * period),
+              "tissue_out": float(np.sum(power["slave"]) * period),
+              "lowest_net_input": float(min(net.min(), 0.0)) if net.size else 0.0}
+    network = {}
+    for direction in ("forward", "backward"):
+        key = f"{direction}_age"
+        lost = lost_packet_times(log, direction)
+        network[direction] = {
+            "sent": None, "stale": None,
+            "lost": None if lost is None else int(np.sum(lost <= t[-1])),
+            "mean_age": float(np.mean(log[key])) if key in log.fields else None,
+            "max_age": float(np.max(log[key])) if key in log.fields else None}
+    margin = None
+    from telesurg.control import LAWS
+
+    if s.controller.law in LAWS and all(network[d]["max_age"] is not None for d in network):
+        module = LAWS[s.controller.law]
+        config = getattr(s.controller, s.controller.law) if module.Config is not None else s.controller
+        margin = module.margin(config, network, s)
+        margin = None if margin is None or not math.isfinite(margin) else float(margin)
+    theta = ({side: [float(v) for v in log[f"{side}.theta_hat"][-1]] for side in ("master", "slave")}
+             if "master.theta_hat" in log.fields else None)
+    settle = settling_time(t, e, SETTLING_FRACTION)
+    return {
+        "sync_error": {"rms": [float(v) for v in rms(e)], "initial": [float(v) for v in e[0]],
+                       "final": [float(v) for v in e[-1]], "settling_time": settle},
+        "theta_hat": theta, "tissue": tissue, "energy": energy, "network": network,
+        "controller": {"law": s.controller.law, "margin": margin},
+    }
+
+
+def run_metrics(log: StateLog, log_path: str | Path | None = None) -> tuple[dict, str]:
+    """(metrics, where they come from): summary.json beside the log when it tells of this run, else
+    :func:`log_metrics`."""
+    summary = summary_beside(log, log_path)
+    if summary is not None:
+        return summary, "summary.json beside the log (every physics step)"
+    return log_metrics(log), (f"recomputed from the log's samples at {log.scenario().simulation.log_rate:g} Hz "
+                              "(no summary.json of this run beside it): time above the limit, energies, "
+                              "ages and contact losses are sampled, not summed per step")
+
+
+def _number(value, unit: str = "", digits: int = 4) -> str:
+    if value is None:
+        return "n/a"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(f"{float(v):.{digits}g}" for v in value) + "]" + (f" {unit}" if unit else "")
+    if isinstance(value, int):
+        return f"{value:,}"
+    return f"{float(value):.{digits}g}" + (f" {unit}" if unit else "")
+
+
+def _margin_row(law: str, margin) -> tuple[str, str, str]:
+    if law == "pd":
+        return ("stability margin rho", _number(margin),
+                "4 B^2 / (K^2 (a_f + a_b)^2), a the largest sample ages: stable for any such delay when > 1")
+    if law == "passive_pd":
+        return ("passivity margin", _number(margin), "K_dis / ((T_f + T_b)/2 K_P): passive when >= 1")
+    return ("stability margin", "n/a", f"the {law} law reports none")
+
+
+def metrics_rows(m: dict, scenario: Scenario) -> list[tuple[str, str, str]]:
+    """(metric, value, definition) rows of the metrics table."""
+    e, tissue, energy = m["sync_error"], m["tissue"], m["energy"]
+    unilateral = scenario.tissue.contact == "unilateral"
+    settle = e.get("settling_time")
+    rows = [
+        ("RMS sync error", _number(e.get("rms"), "rad"), "per joint, over logged samples"),
+        ("final sync error", _number(e.get("final"), "rad"), f"at t = {scenario.simulation.duration:g} s "
+                                                               "(or where the log ends)"),
+        ("settling time", "never" if settle is None else _number(settle, "s"),
+         f"max_j abs(e_j) stays within {SETTLING_FRACTION:.0%} of max_j abs(e_j(0))"),
+        ("peak tissue force", _number(tissue["peak_force"], "N"), "max abs(F_e) over logged samples"),
+        ("RMS tissue force", _number(tissue["rms_force"], "N"), "over logged samples"),
+        ("time above the force limit", _number(tissue["time_above_limit"], "s"),
+         f"abs(F_e) > metrics.force_limit = {tissue['force_limit']:g} N"),
+        ("peak penetration", _number(None if tissue["peak_penetration"] is None
+                                     else tissue["peak_penetration"] * 1e3, "mm"),
+         "surface minus tip height, unilateral contact" if unilateral else "attached tissue: none"),
+        ("contact losses", _number(tissue["contact_losses"]), "contact to no contact transitions"),
+        ("tissue passive", _number(tissue["passive"]),
+         "Kelvin-Boltzmann: alpha >= beta gamma" if scenario.tissue.model == "kelvin_boltzmann"
+         else "defined for Kelvin-Boltzmann only"),
+        ("operator energy in", _number(energy["operator_in"], "J"), "sum dt F_h . x_m'"),
+        ("tissue energy out", _number(energy["tissue_out"], "J"), "sum dt F_e . x_s'"),
+        ("lowest net input", _number(energy["lowest_net_input"], "J"),
+         "min over time of (operator in - tissue out), <= 0"),
+    ]
+    for direction in ("forward", "backward"):
+        n = m["network"][direction]
+        age = (f"mean {_number(n['mean_age'] * 1e3 if n['mean_age'] is not None else None, 'ms')}, "
+               f"max {_number(n['max_age'] * 1e3 if n['max_age'] is not None else None, 'ms')}")
+        rows.append((f"{direction} packets", f"sent {_number(n['sent'])}, lost {_number(n['lost'])}, "
+                     f"stale {_number(n['stale'])}; sample age {age}",
+                     "master to slave" if direction == "forward" else "slave to master"))
+    rows.append(_margin_row(m["controller"]["law"], m["controller"]["margin"]))
+    theta = m.get("theta_hat")
+    if theta:
+        rows.append(("final theta_hat", f"master {_number(theta['master'])}, slave {_number(theta['slave'])}",
+                     "kg m^2, the adaptive law's last estimates"))
+    return rows
+
+
+def metrics_markdown(m: dict, source: str, scenario: Scenario) -> str:
+    lines = ["## Metrics", "", f"From {source}.", "", "| metric | value | definition |", "|---|---|---|"]
+    lines += [f"| {a} | {b} | {c} |" for a, b, c in metrics_rows(m, scenario)]
+    return "\n".join(lines) + "\n"
+
+
+def description_markdown(scenario: Scenario) -> str:
+    lines = ["## The run", "", "| | |", "|---|---|"]
+    lines += [f"| {what} | {text} |" for what, text in describe.describe(scenario)]
+    return "\n".join(lines) + "\n"
+
+
+def not_judged_note(scenario: Scenario) -> str:
+    return (f"This run used the {describe.law(scenario)} law, not the paper's adaptive law: the "
+            "paper's Section 6 claims are about its law, so none is judged here; the metrics above "
+            "describe the run.")
 
 
 @dataclass
@@ -303,6 +498,9 @@ class Report:
     markdown_path: Path
     extra: dict = field(default_factory=dict)
     status: RunStatus | None = None  # report_run: how the run ended
+    metrics: dict | None = None  # report_run: MODELS.md 6's metrics (run_metrics)
+    metrics_source: str = ""
+    law: str = ""  # report_run: controller.law of the run
 
 
 def report_files() -> list[str]:
@@ -342,20 +540,34 @@ def report_run(run: str | Path, out_dir: str | Path, fmt: Format = "png") -> Rep
     out = Path(out_dir)
     with _all_or_nothing(out), np.errstate(all="ignore"):
         figures = draw_figures(log, out, fmt)
-        claims = run_claims(log, status)
+        metrics, source = run_metrics(log, path)
         norm = state_norm_of(log)
         extra = (f"State norm: peak {norm.max():.3g} at t = {log.t[int(norm.argmax())]:.3g} s, "
                  f"ultimate sup (final {ULTIMATE_WINDOW:g} s) {norm[final_window(log.t)].max():.3g}.")
-        if s.channel.forward_delay == 0.0 and s.channel.backward_delay == 0.0:
-            bound = theorem2_bound(s)
-            claims.append(theorem2_claim(bound, float(norm[final_window(log.t)].max()), float(norm.max())))
-            if status.claims_note():
-                claims = claims[:-1] + _not_applicable(claims[-1:], status.claims_note())
         reason = status.claims_note()
-        headline = f"{reason[0].upper()}{reason[1:]}: every verdict is n/a." if reason else ""
-        path_md = write_text_atomic(out / "report.md",
-                                    markdown(claims, f"Claims measured on {Path(run)}", extra, headline))
-    return Report(claims, figures, path_md, status=status)
+        if not status.finished:
+            headline = f"{reason[0].upper()}{reason[1:]}" + (": every verdict is n/a." if s.paper_law else ".")
+        else:
+            headline = f"{reason[0].upper()}{reason[1:]}: every verdict is n/a." if reason and s.paper_law else ""
+        head = [f"# Report on {Path(run)}", ""] + ([f"**{headline}**", ""] if headline else [])
+        head += [description_markdown(s), metrics_markdown(metrics, source, s)]
+        figure_list = "## Figures\n\n" + "\n".join(
+            f"- [{FIGURES[p.stem]}]({p.name})" for p in figures) + "\n"
+        if s.paper_law:
+            claims = run_claims(log, status)
+            if s.channel.forward_delay == 0.0 and s.channel.backward_delay == 0.0:
+                bound = theorem2_bound(s)
+                claims.append(theorem2_claim(bound, float(norm[final_window(log.t)].max()), float(norm.max())))
+                if status.claims_note():
+                    claims = claims[:-1] + _not_applicable(claims[-1:], status.claims_note())
+            body = markdown(claims, "The paper's claims", extra, heading="##")
+        else:
+            claims = []
+            body = f"## The paper's claims\n\n{not_judged_note(s)}\n\n{extra}\n"
+        text = "\n".join(head) + "\n" + body + "\n" + figure_list
+        path_md = write_text_atomic(out / "report.md", text)
+    return Report(claims, figures, path_md, status=status, metrics=metrics, metrics_source=source,
+                  law=s.controller.law)
 
 
 def _finished_logs_only(out: Path) -> None:
