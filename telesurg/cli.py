@@ -46,7 +46,8 @@ def _parser() -> argparse.ArgumentParser:
                                 title="commands (telesurg COMMAND --help for each)")
     run = sub.add_parser("run", help="run a scenario headless and log it to MCAP",
                          description="Run a scenario (default: the paper's Section 5) headless.")
-    run.add_argument("scenario", nargs="?", help="scenario TOML file (default: the paper's)")
+    run.add_argument("scenario", nargs="?", metavar="SCENARIO",
+                     help="a named scenario (telesurg scenarios lists them) or a TOML file (default: the paper's)")
     run.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
                      help="override one scenario key (repeatable), e.g. --set channel.forward_delay=0.5")
     run.add_argument("--out", help="output directory (default: runs/<scenario name>)")
@@ -70,11 +71,16 @@ def _parser() -> argparse.ArgumentParser:
                             "(default: LOG with .recovered.mcap)")
     show = sub.add_parser("scenario", help="print a resolved scenario as TOML",
                           description="Print the resolved scenario (defaults, file, overrides) as TOML.")
-    show.add_argument("scenario", nargs="?", help="scenario TOML file (default: the paper's)")
+    show.add_argument("scenario", nargs="?", metavar="SCENARIO",
+                      help="a named scenario (printed as shipped, with its sources) or a TOML file "
+                           "(default: the paper's)")
     show.add_argument("--from", dest="from_log", metavar="RUN.mcap",
                       help="print the scenario a log was made with (a run directory or .mcap file)")
     show.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE")
     show.add_argument("--reference", action="store_true", help="print the key reference table instead")
+    sub.add_parser("scenarios", help="list the named scenarios, one line each with its source",
+                   description="The scenarios shipped with telesurg: telesurg run NAME runs one, "
+                               "telesurg scenario NAME prints it.")
     bar = run.add_mutually_exclusive_group()
     bar.add_argument("--progress", dest="progress", action="store_true", default=None,
                      help="show a progress bar even when not on a terminal")
@@ -168,7 +174,10 @@ def _run(args: argparse.Namespace) -> int:
                 return _fail(f"error: --from: {exc}", 2)
             name = (source.parent.name if source.name == "run.mcap" else source.stem) + "-rerun"
         else:
-            scenario = load_scenario(args.scenario, args.overrides)
+            from telesurg.library import resolve
+
+            path = resolve(args.scenario) if args.scenario else None
+            scenario = load_scenario(path, args.overrides)
             name = Path(args.scenario).stem if args.scenario else "paper"
     except ScenarioError as exc:
         return _fail(f"error: {exc}", 2)
@@ -242,10 +251,26 @@ def _scenario(args: argparse.Namespace) -> int:
             except LogError as exc:
                 return _fail(f"error: --from: {exc}", 2)
         else:
-            scenario = load_scenario(args.scenario, args.overrides)
+            from telesurg.library import resolve
+
+            path = resolve(args.scenario) if args.scenario else None
+            scenario = load_scenario(path, args.overrides)
+            if path is not None and path != Path(args.scenario) and not args.overrides:
+                print(path.read_text(encoding="utf-8"), end="")  # a named scenario, with its sources
+                return 0
     except ScenarioError as exc:
         return _fail(f"error: {exc}", 2)
     print(scenario.to_toml(), end="")
+    return 0
+
+
+def _scenarios(args: argparse.Namespace) -> int:
+    from telesurg.library import named_scenarios
+
+    listed = named_scenarios()
+    width = max((len(n.name) for n in listed), default=0)
+    for named in listed:
+        print(named.line(width))
     return 0
 
 
@@ -421,7 +446,7 @@ def _render(args: argparse.Namespace) -> int:
     return _render_video(args.run, args.out, options, args.progress)
 
 
-COMMANDS = {"run": _run, "scenario": _scenario, "check": _check, "report": _report,
+COMMANDS = {"run": _run, "scenario": _scenario, "scenarios": _scenarios, "check": _check, "report": _report,
             "reproduce": _reproduce, "render": _render}
 
 
