@@ -56,8 +56,17 @@ def tissue(s: Scenario) -> str:
     return f"{model}, unilateral contact, rest surface {where}"
 
 
+def beats(s: Scenario) -> bool:
+    """Whether a cardiac motion has a heartbeat (a respiration-only motion has all c_h zero)."""
+    return any(c != 0.0 for c in s.tissue.cardiac_harmonics)
+
+
 def motion(s: Scenario) -> str:
     t = s.tissue
+    if t.motion == "cardiac" and not beats(s):
+        return (f"respiration only (cardiac motion, no heartbeat): {t.respiration_rate:g} Hz "
+                f"({t.respiration_rate * 60:g} breaths/min); a(t) = {t.active_amplitude:g} N w(t), surface "
+                f"{t.surface_amplitude * 1e3:g} mm w(t)")
     if t.motion == "cardiac":
         return (f"cardiac: heart {t.heart_rate:g} Hz ({t.heart_rate * 60:g} bpm), respiration "
                 f"{t.respiration_rate:g} Hz; a(t) = {t.active_amplitude:g} N w(t), surface "
@@ -94,7 +103,8 @@ def short_tissue(s: Scenario) -> str:
     """One short line for the video overlay: model, contact, motion."""
     t = s.tissue
     model = t.model.rpartition(":")[2] if is_import_path(t.model) else t.model.replace("_", "-")
-    beat = f"cardiac {t.heart_rate * 60:g} bpm" if t.motion == "cardiac" else "sinusoid"
+    beat = ("sinusoid" if t.motion != "cardiac" else f"cardiac {t.heart_rate * 60:g} bpm" if beats(s)
+            else f"breathing {t.respiration_rate * 60:g}/min")
     return f"{model}, {t.contact}, {beat}"
 
 
