@@ -133,8 +133,10 @@ class TissueConfig:
         0.0, "m", ge=-1.0, le=1.0,
         doc="unilateral: rest surface height above the slave tip's start (> 0: the tip starts that deep in "
             "the tissue; < 0: a gap)")
-    surface_amplitude: float = spec(0.005, "m", ge=0.0, le=0.5, doc="unilateral: surface motion amplitude")
-    surface_omega: float = spec(2.0, "rad/s", ge=0.0, doc="sinusoid, unilateral: surface motion frequency")
+    surface_amplitude: float = spec(0.005, "m", ge=0.0, le=0.5,
+                                    doc="surface motion amplitude (unilateral; attached: the drawn beat)")
+    surface_omega: float = spec(2.0, "rad/s", ge=0.0,
+                                doc="sinusoid: surface motion frequency (unilateral; attached: the drawn beat)")
     heart_rate: float = spec(1.2, "Hz", gt=0.0, le=20.0, doc="cardiac: f_c")
     respiration_rate: float = spec(0.25, "Hz", gt=0.0, le=5.0, doc="cardiac: f_r")
     cardiac_harmonics: tuple[float, ...] = spec((1.0, 0.5, 0.25, 0.12, 0.06), "", min_length=1,
