@@ -12,7 +12,8 @@ def add_parsers(sub) -> None:
                            description="Expand a sweep spec (grid, random, repeats over scenario keys), run "
                                        "every run not yet in DIR, write DIR/results.parquet and .csv and the "
                                        "sweep's figures.")
-    sweep.add_argument("spec", help="sweep spec TOML file")
+    sweep.add_argument("spec", help="sweep spec TOML file, or a shipped one by name (delay-gain-map, law-league, "
+                                    "tissue-stiffness)")
     sweep.add_argument("--out", help="results folder (default: runs/sweeps/<spec name>)")
     sweep.add_argument("--jobs", type=int, default=None, help="runs at once (default: every core)")
     sweep.add_argument("--ray", nargs="?", const="", default=None, metavar="ADDRESS",
@@ -40,11 +41,13 @@ def _fail(message: str, status: int) -> int:
 def sweep_command(args: argparse.Namespace) -> int:
     from telesurg.outputs import OutputError, exit_status, signal_name, signals_raise
     from telesurg.sweep import SweepError, load_sweep, run_sweep
+    from telesurg.sweep.spec import spec_path
 
     if args.jobs is not None and args.jobs < 1:
         return _fail(f"error: --jobs {args.jobs}: must be at least 1", 2)
     if args.max_runs < 1:
         return _fail(f"error: --max-runs {args.max_runs}: must be at least 1", 2)
+    args.spec = str(spec_path(args.spec))
     try:
         sweep = load_sweep(args.spec, max_runs=args.max_runs)
         spec_text = Path(args.spec).read_text(encoding="utf-8-sig")

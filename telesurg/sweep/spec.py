@@ -115,22 +115,27 @@ def _is_distribution(value: Any) -> bool:
 
 
 def resolve_base(base: str, spec_dir: Path) -> dict[str, Any]:
-    """The base scenario's TOML data: a file (relative to the spec), a named scenario, or the paper."""
+    """The base scenario's TOML data: a file (relative to the spec) or a named scenario."""
+    from telesurg.library import resolve
+
     candidate = Path(base) if Path(base).is_absolute() else spec_dir / base
-    if candidate.suffix == ".toml" or candidate.is_file():
+    if candidate.is_file():
         return read_scenario_file(candidate)
     try:
-        from telesurg.scenarios import named_scenario_path
-    except ImportError:  # pragma: no cover - the named-scenario library is part of the package
-        named_scenario_path = None
-    if named_scenario_path is not None:
-        path = named_scenario_path(base)
-        if path is not None:
-            return read_scenario_file(path)
-    if base == "paper":
-        return {}
-    raise SweepError(f"base = {shown(base)}: no such scenario file or named scenario "
-                     "(`telesurg scenarios` lists the names)")
+        return read_scenario_file(resolve(base))
+    except ConfigError as exc:
+        raise SweepError(f"base = {shown(base)}: {exc}") from None
+
+
+def spec_path(name_or_path: str) -> Path:
+    """A sweep spec file as given, else a shipped one by name (scenarios/sweeps/NAME.toml)."""
+    from telesurg.library import scenarios_dir
+
+    p = Path(name_or_path)
+    if p.exists() or p.suffix == ".toml" or "/" in name_or_path:
+        return p
+    shipped = scenarios_dir() / "sweeps" / f"{name_or_path}.toml"
+    return shipped if shipped.is_file() else p
 
 
 def _grid_axes(grid: Any) -> list[Axis]:
