@@ -1,0 +1,177 @@
+"""MODELS.md's discrete rules written again, independently of telesurg's kernels, for the tests.
+
+Nothing here imports a kernel: each rule is written the way MODELS.md states
+it, in numpy, so a test that compares a logged run with these functions
+checks the testbed against the spec, not against itself. The only things
+taken from telesurg are the per-packet random draws
+(``telesurg.network.draws.packet_draws``: one J per packet, NaN when lost),
+since an implementation cannot re-derive a run's random numbers otherwise,
+and the logged arrays themselves.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from telesurg.mcaplog import read_state_log
+from telesurg.network.draws import packet_draws
+
+
+def base_args(duration: float = 0.3) -> list[str]:
+    """A short run logging every step (dt = 1 ms), so a test can re-derive each one."""
+    return [f"simulation.duration={duration}", "simulation.log_rate=1000"]
+
+
+# -- network (MODELS.md section 2) ------------------------------------------------------------
+
+@dataclass
+class Direction:
+    """One direction's packet process over steps 0..n, as MODELS.md section 2 defines it."""
+
+    sends: np.ndarray  # send step s of each packet
+    delays: np.ndarray  # D_s in steps, -1 if the packet is lost
+    held: np.ndarray  # per step k = 0..n: send step of the held sample, -1 for the t = 0 sample
+    sent: int
+    lost: int
+    stale: int
+
+    def age(self) -> np.ndarray:
+        """(k - s) in steps, s = 0 for the t = 0 sample."""
+        k = np.arange(self.held.size)
+        return k - np.maximum(self.held, 0)
+
+    def source(self) -> np.ndarray:
+        """The step whose sample is held at each k (0 for the t = 0 sample)."""
+        return np.maximum(self.held, 0)
+
+
+def direction(scenario, which: str, min_steps: int = 0) -> Direction:
+    """Simulate one direction's packets from the spec, with the run's draws.
+
+    min_steps: 1 for wave variables (a packet delay below one step is taken as one step).
+    """
+    c = scenario.channel
+    dt = scenario.simulation.timestep
+    n = scenario.steps
+    period = round(c.send_period / dt) if c.send_period is not None else 1
+    playout = round(c.playout_delay / dt)
+    sends = np.arange(0, n + 1, period)
+    trace = c.trace_ms(which)
+    if trace:
+        # A trace replaces base, profile, jitter and loss: its delay in ms per packet, cycled.
+        ms = np.asarray(trace, dtype=float)
+        jitter = ms[np.arange(sends.size) % ms.size] / 1000.0
+        base, amplitude, frequency = 0.0, 0.0, 0.0
+    else:
+        base = getattr(c, f"{which}_delay")
+        amplitude, frequency = c.delay_amplitude, c.delay_frequency
+        if c.jitter != "none" or c.loss != "none" or c.forward_trace_ms or c.backward_trace_ms:
+            jitter = packet_draws(c, which, sends.size)
+        else:
+            jitter = np.zeros(sends.size)
+    delays = np.empty(sends.size, dtype=int)
+    for i, s in enumerate(sends):
+        if math.isnan(jitter[i]):
+            delays[i] = -1
+            continue
+        profile = base + amplitude * math.sin(2.0 * math.pi * frequency * (s * dt))
+        delays[i] = max(min_steps, round((profile + float(jitter[i])) / dt))
+    ok = delays >= 0
+    arrival = np.where(ok, sends + delays, np.iinfo(int).max)
+    held = np.empty(n + 1, dtype=int)
+    for k in range(n + 1):
+        # among the packets arrived by k (and, with a playout buffer, sent at or before k - N_p):
+        # the one with the largest send step; else the t = 0 sample
+        qualifies = ok & (arrival <= k) & (sends <= k - playout)
+        held[k] = sends[qualifies].max() if qualifies.any() else -1
+    ever_held = set(held[held >= 0].tolist())
+    arrived = ok & (arrival <= n)
+    stale = sum(1 for s in sends[arrived] if s not in ever_held)
+    return Direction(sends, delays, held, int(sends.size), int((~ok).sum()), stale)
+
+
+def network_figures(d: Direction, dt: float) -> dict:
+    """summary.json's per-direction counters, counted over steps 0..n."""
+    age = d.age()
+    return {"sent": d.sent, "lost": d.lost, "stale": d.stale, "mean_age": float(age.mean()) * dt,
+            "max_age": float(age.max()) * dt}
+
+
+# -- arms ------------------------------------------------------------------------------------
+
+def true_theta(arm) -> np.ndarray:
+    return np.array([arm.m2 * arm.l2 ** 2, arm.m2 * arm.l1 * arm.l2, (arm.m1 + arm.m2) * arm.l1 ** 2])
+
+
+def gravity(q: np.ndarray, theta: np.ndarray, l1: float, g: float) -> np.ndarray:
+    """G(q; theta) = (g/l1) [theta3 c1 + theta2 c12, theta2 c12], per row of q."""
+    q = np.atleast_2d(q)
+    c1, c12 = np.cos(q[:, 0]), np.cos(q[:, 0] + q[:, 1])
+    return (g / l1) * np.stack([theta[2] * c1 + theta[1] * c12, theta[1] * c12], axis=1)
+
+
+def gravity_theta(mode: str, scenario, side: str) -> np.ndarray:
+    if mode == "true":
+        return true_theta(getattr(scenario, side))
+    if mode == "estimate":
+        return np.asarray(scenario.controller.theta_hat0, dtype=float)
+    return np.zeros(3)
+
+
+def tip_and_velocity(q: np.ndarray, dq: np.ndarray, l1: float, l2: float) -> tuple[np.ndarray, np.ndarray]:
+    """Tip position and x' = J q' per row."""
+    s1, c1 = np.sin(q[:, 0]), np.cos(q[:, 0])
+    s12, c12 = np.sin(q[:, 0] + q[:, 1]), np.cos(q[:, 0] + q[:, 1])
+    tip = np.stack([l1 * c1 + l2 * c12, l1 * s1 + l2 * s12], axis=1)
+    vx = (-l1 * s1 - l2 * s12) * dq[:, 0] - l2 * s12 * dq[:, 1]
+    vy = (l1 * c1 + l2 * c12) * dq[:, 0] + l2 * c12 * dq[:, 1]
+    return tip, np.stack([vx, vy], axis=1)
+
+
+def regressor(q, dq, lam: float, l1: float, g: float) -> np.ndarray:
+    """NOTES.md's Y(q, q'), written out row by row."""
+    q1, q2 = q
+    d1, d2 = dq
+    c2, s2, c1, c12 = math.cos(q2), math.sin(q2), math.cos(q1), math.cos(q1 + q2)
+    gl = g / l1
+    return np.array([
+        [lam * (d1 + d2), lam * (2 * c2 * d1 + c2 * d2 - s2 * d2 * q1 - s2 * (d1 + d2) * q2) - gl * c12,
+         lam * d1 - gl * c1],
+        [lam * (d1 + d2), lam * (c2 * d1 + s2 * d1 * q1) - gl * c12, 0.0]])
+
+
+def run_and_read(scenario, out, **kw):
+    """simulate() into out; the run's state log and summary.json."""
+    import json
+
+    from telesurg.runner import simulate
+
+    result = simulate(scenario, out, progress=False, **kw)
+    assert result.status == "ok", result.message
+    return read_state_log(out), json.loads((out / "summary.json").read_text())
+
+
+def state_messages(out) -> list[bytes]:
+    """The raw /telesurg/state message bytes of a run directory, in log order."""
+    from mcap.reader import make_reader
+
+    from telesurg.mcaplog import STATE_TOPIC
+
+    with open(out / "run.mcap", "rb") as f:
+        return [m.data for _, c, m in make_reader(f).iter_messages(topics=[STATE_TOPIC])]
+
+
+def events(out) -> list[tuple[float, str]]:
+    """(t, message) of every /telesurg/events entry of a run directory."""
+    from mcap.reader import make_reader
+    from mcap_protobuf.decoder import DecoderFactory
+
+    from telesurg.foxglove_scene import EVENTS_TOPIC
+
+    with open(out / "run.mcap", "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        return [(m.log_time / 1e9, d.message)
+                for _, _, m, d in reader.iter_decoded_messages(topics=[EVENTS_TOPIC])]
