@@ -40,8 +40,8 @@ WIDTH = 8
 PARAMS = 13
 
 # State
-(HELD_STEP, SENT, LOST, ARRIVED, HELD_COUNT) = range(5)
-HELD = 5  # WIDTH doubles: the held payload
+(HELD_STEP, SENT, LOST, ARRIVED, HELD_COUNT, HELD_AT) = range(6)
+HELD = 6  # WIDTH doubles: the held payload
 COUNTERS = HELD + WIDTH
 
 
@@ -52,6 +52,7 @@ def state_size(buckets: int, capacity: int) -> int:
 def initial_state(buckets: int, capacity: int) -> list[float]:
     state = [0.0] * state_size(buckets, capacity)
     state[HELD_STEP] = -1.0
+    state[HELD_AT] = -1.0
     for i in range(buckets):
         state[COUNTERS + i] = -1.0  # BUCKET_MAX: empty
     return state
@@ -65,20 +66,28 @@ def receive(P, p, S, s, k):
     newest = S[s + COUNTERS + slot]
     if newest >= 0.0:
         if newest > S[s + HELD_STEP]:
-            hold(P, p, S, s, newest)
+            hold(P, p, S, s, newest, k)
         S[s + COUNTERS + slot] = -1.0
         S[s + COUNTERS + buckets + slot] = 0.0
 
 
 @kernel
-def hold(P, p, S, s, send_step):
-    """Hold packet send_step: copy its payload out of the ring."""
+def hold(P, p, S, s, send_step, k):
+    """Hold packet send_step at step k: copy its payload out of the ring.
+
+    A packet held earlier in the same step k (received at k, then superseded by
+    packet k itself, playable at once) was never the one held at k: it is
+    stale, so it no longer counts as held.
+    """
     capacity = int(P[p + CAPACITY])
     packet = int(send_step) // int(P[p + PERIOD])
     ring = s + COUNTERS + 2 * int(P[p + BUCKETS]) + (packet % capacity) * WIDTH
     for i in range(WIDTH):
         S[s + HELD + i] = S[ring + i]
+    if S[s + HELD_AT] == float(k):
+        S[s + HELD_COUNT] -= 1.0
     S[s + HELD_STEP] = send_step
+    S[s + HELD_AT] = float(k)
     S[s + HELD_COUNT] += 1.0
 
 
@@ -130,7 +139,7 @@ def send(P, p, D, d, S, s, k, m0, m1, m2, m3, q1, q2, x, y):
     S[ring + 6] = x
     S[ring + 7] = y
     if playable == k:
-        hold(P, p, S, s, float(k))
+        hold(P, p, S, s, float(k), k)
         return
     slot = playable % buckets
     if float(k) > S[s + COUNTERS + slot]:
