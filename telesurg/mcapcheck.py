@@ -23,6 +23,7 @@ from mcap.stream_reader import CRCValidationError, StreamReader, breakup_chunk
 from mcap.writer import CompressionType, Writer
 
 from telesurg.mcaplog import READ_ERRORS, LogError, resolve_log_path
+from telesurg.network.config import embed_traces
 from telesurg.outputs import atomic_path, short_text
 from telesurg.scenario import Scenario, scenario_from_dict, with_overrides
 
@@ -303,4 +304,7 @@ def logged_scenario(run: str | Path, overrides: list[str] = ()) -> Scenario:
         raise LogError(f"{path}: scenario metadata is not JSON ({short_text(str(exc), 120)})") from None
     if not isinstance(data, dict):
         raise LogError(f"{path}: scenario metadata is not a table of sections")
-    return scenario_from_dict(with_overrides(data, overrides))
+    data = with_overrides(data, overrides)
+    if isinstance(data.get("channel"), dict):  # a trace file given by --set: read it, relative to cwd
+        data["channel"] = embed_traces(data["channel"], Path.cwd())
+    return scenario_from_dict(data)

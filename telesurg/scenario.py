@@ -419,6 +419,8 @@ def with_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any]
                 raise ScenarioError(f"[{name_shown('.'.join(path[:i + 1]))}]: expected a table of keys, "
                                     f"got {shown(table)}")
         table[path[-1]] = value
+        if path[:1] == ["channel"] and len(path) == 2 and path[1] in ("forward_trace", "backward_trace"):
+            table.pop(f"{path[1]}_ms", None)  # a new trace file: its content replaces the one embedded
     return data
 
 
