@@ -175,3 +175,137 @@ def events(out) -> list[tuple[float, str]]:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
         return [(m.log_time / 1e9, d.message)
                 for _, _, m, d in reader.iter_decoded_messages(topics=[EVENTS_TOPIC])]
+
+
+# -- motion (MODELS.md section 4) --------------------------------------------------------------
+
+def cardiac_waveform(tissue, t: float) -> tuple[float, float]:
+    """w(t) and its analytic derivative: heartbeat plus respiration harmonics, h from 1."""
+    w = dw = 0.0
+    for rate, weights, phases in ((tissue.heart_rate, tissue.cardiac_harmonics, tissue.cardiac_phases),
+                                  (tissue.respiration_rate, tissue.respiration_harmonics,
+                                   tissue.respiration_phases)):
+        phases = phases or (0.0,) * len(weights)
+        for h, (c, phi) in enumerate(zip(weights, phases), start=1):
+            omega = h * 2.0 * math.pi * rate
+            w += c * math.sin(omega * t + phi)
+            dw += c * omega * math.cos(omega * t + phi)
+    return w, dw
+
+
+def motion(tissue, t: float) -> tuple[float, float, float]:
+    """(a(t), surface displacement w_s(t), w_s'(t))."""
+    if tissue.motion == "cardiac":
+        w, dw = cardiac_waveform(tissue, t)
+        return tissue.active_amplitude * w, tissue.surface_amplitude * w, tissue.surface_amplitude * dw
+    a = tissue.active_amplitude * math.sin(tissue.active_omega * t)
+    ws = tissue.surface_amplitude * math.sin(tissue.surface_omega * t)
+    return a, ws, tissue.surface_amplitude * tissue.surface_omega * math.cos(tissue.surface_omega * t)
+
+
+# -- tissue (MODELS.md section 3) --------------------------------------------------------------
+
+def gl_weights(nu: float, n: int) -> np.ndarray:
+    w = np.empty(n)
+    w[0] = 1.0
+    for j in range(1, n):
+        w[j] = w[j - 1] * (1.0 - (nu + 1.0) / j)
+    return w
+
+
+class Model:
+    """One axis of a tissue model, stepped by MODELS.md's table: force(delta, rate, a) -> F, then advance."""
+
+    def __init__(self, tissue, dt: float) -> None:
+        self.name = tissue.model
+        self.t = tissue
+        self.dt = dt
+        self.state = 0.0
+        self.history: list[float] = []
+        if self.name == "fractional":
+            f = tissue.fractional
+            self.taps = round(f.memory / dt)
+            self.w = gl_weights(f.order, self.taps)
+
+    def fractional_derivative(self, delta: float) -> float:
+        """dt^-nu sum_{j<L} w_j (delta(k-j) - delta(k-L)), delta(i) = 0 for i < 0."""
+        self.history.append(delta)
+        k = len(self.history) - 1
+        f = self.t.fractional
+        at = lambda i: self.history[i] if i >= 0 else 0.0  # noqa: E731
+        tail = at(k - self.taps)
+        return self.dt ** -f.order * sum(self.w[j] * (at(k - j) - tail) for j in range(self.taps))
+
+    def force(self, delta: float, rate: float, a: float) -> float:
+        t, dt = self.t, self.dt
+        if self.name == "elastic":
+            return t.elastic.stiffness * delta + a
+        if self.name == "kelvin_voigt":
+            return t.kelvin_voigt.stiffness * delta + t.kelvin_voigt.damping * rate + a
+        if self.name == "hunt_crossley":
+            h = t.hunt_crossley
+            power = abs(delta) ** h.exponent
+            return h.stiffness * power * np.sign(delta) + h.damping * power * rate + a
+        if self.name == "fractional":
+            f = t.fractional
+            return f.stiffness * delta + f.coefficient * self.fractional_derivative(delta) + a
+        if self.name == "kelvin_boltzmann":
+            e = math.exp(-dt / t.relaxation_time)
+            applied = self.state
+            self.state = e * self.state + (1 - e) * (t.stiffness * delta + t.damping * rate + a)
+            return applied
+        if self.name == "maxwell":
+            m = t.maxwell
+            e = math.exp(-dt / (m.damping / m.stiffness))
+            applied = self.state
+            self.state = e * self.state + (1 - e) * m.damping * rate
+            return applied + a
+        raise ValueError(self.name)
+
+
+def tissue_run(scenario, log) -> dict[str, np.ndarray]:
+    """F_e, penetration, contact and a(t) of every logged step, from the logged slave tip alone."""
+    t = scenario.tissue
+    dt = scenario.simulation.timestep
+    tip, vel = tip_and_velocity(log["slave.q"], log["slave.dq"], scenario.slave.l1, scenario.slave.l2)
+    n = log.t.size
+    force = np.zeros((n, 2))
+    penetration = np.zeros(n)
+    contact = np.zeros(n, dtype=bool)
+    active = np.zeros(n)
+    if t.contact == "attached":
+        axes = [Model(t, dt), Model(t, dt)]
+        for k in range(n):
+            a, _, _ = motion(t, k * dt)
+            active[k] = a
+            for i in range(2):
+                force[k, i] = axes[i].force(tip[k, i] - tip[0, i], vel[k, i], a)
+        return {"force": force, "active": active, "tip": tip, "vel": vel}
+    model = Model(t, dt)
+    for k in range(n):
+        a, ws, dws = motion(t, k * dt)
+        active[k] = a
+        p = (tip[0, 1] + t.surface_offset + ws) - tip[k, 1]
+        penetration[k] = p
+        contact[k] = p > 0
+        if contact[k]:
+            f = model.force(p, dws - vel[k, 1], a)
+            force[k] = (0.0, -max(f, 0.0))
+        else:
+            model.force(0.0, 0.0, 0.0)  # driven with zeros; nothing applied
+    return {"force": force, "active": active, "penetration": penetration, "contact": contact, "tip": tip,
+            "vel": vel}
+
+
+# -- operator (MODELS.md section 5) -------------------------------------------------------------
+
+def minimum_jerk_target(waypoints, t: float) -> np.ndarray:
+    """x_d(t) - x_home: minimum-jerk segments between waypoints, held before the first and after the last."""
+    w = np.asarray(waypoints, dtype=float)
+    if t <= w[0, 0]:
+        return w[0, 1:].copy()
+    if t >= w[-1, 0]:
+        return w[-1, 1:].copy()
+    i = int(np.searchsorted(w[:, 0], t, side="right")) - 1
+    s = (t - w[i, 0]) / (w[i + 1, 0] - w[i, 0])
+    return w[i, 1:] + (w[i + 1, 1:] - w[i, 1:]) * (10 * s ** 3 - 15 * s ** 4 + 6 * s ** 5)
