@@ -38,6 +38,9 @@ from telesurg.scenario import import_component
 from telesurg.tissue import contact
 
 ZERO_MESSAGE = (0.0, 0.0, 0.0, 0.0)
+#: What a side holds at step 0 before the t = 0 samples exist (the native engine's zeroed buffer):
+#: a whole payload, message (4), sender's q (2) and tip (2), like every later ``received``.
+ZERO_PAYLOAD = (0.0,) * channel.WIDTH
 
 
 class Diverged(RuntimeError):
@@ -248,8 +251,8 @@ class ClosedLoop:
         at_slave = forward.receive(k)
         at_master = backward.receive(k)
         initial = self._initial
-        held_b = at_master[0] if at_master is not None else (initial[1] if initial else ZERO_MESSAGE)
-        held_f = at_slave[0] if at_slave is not None else (initial[0] if initial else ZERO_MESSAGE)
+        held_b = at_master[0] if at_master is not None else (initial[1] if initial else ZERO_PAYLOAD)
+        held_f = at_slave[0] if at_slave is not None else (initial[0] if initial else ZERO_PAYLOAD)
         mm = tuple(self.master.message(qm, dqm, held_b))
         ms = tuple(self.slave.message(qs, dqs, held_f))
         mm = (mm + ZERO_MESSAGE)[:4]
