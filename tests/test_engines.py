@@ -1,0 +1,147 @@
+"""The native engine and the python engine (the oracle) give the same run, byte for byte.
+
+Both compose the same kernels in the same order of operations
+(telesurg/engine/step.py and telesurg/engine/python.py), so every
+/telesurg/state and /telesurg/pose message must be identical, and so must
+every number in summary.json (except wall time). Checked on the paper
+scenario and on randomized scenarios drawn, with a fixed seed, from every
+law, tissue, contact mode, motion, intent and channel feature, under each
+integrator.
+"""
+
+import json
+import math
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+
+from telesurg.mcaplog import POSE_TOPIC, STATE_TOPIC
+from telesurg.runner import simulate
+from telesurg.scenario import load_scenario
+
+INTEGRATORS = ["euler", "rk4", "implicitfast", "implicit"]
+WALL = {"wall_seconds", "real_time_factor", "engine", "files"}
+
+
+def messages(out):
+    with open(out / "run.mcap", "rb") as f:
+        return [(c.topic, m.log_time, m.data) for _, c, m in make_reader(f).iter_messages(
+            topics=[STATE_TOPIC, POSE_TOPIC])]
+
+
+def both(tmp_path, overrides, name="run"):
+    results = {}
+    for engine in ("native", "python"):
+        s = load_scenario(None, [*overrides, f'simulation.engine="{engine}"'])
+        out = tmp_path / f"{name}-{engine}"
+        result = simulate(s, out, progress=False, scene=False)
+        summary = json.loads((out / "summary.json").read_text())
+        results[engine] = (result.status, messages(out), {k: v for k, v in summary.items() if k not in WALL})
+    (sn, mn, dn), (sp, mp, dp) = results["native"], results["python"]
+    assert sn == sp
+    assert len(mn) == len(mp) and len(mn) > 0
+    for a, b in zip(mn, mp):
+        assert a == b
+    assert dn == dp
+    return sn, dn
+
+
+@pytest.mark.parametrize("integrator", INTEGRATORS)
+def test_the_paper_scenario(tmp_path, integrator):
+    status, summary = both(tmp_path, ["simulation.duration=0.5", "simulation.log_rate=1000",
+                                      f'simulation.integrator="{integrator}"'])
+    assert status == "ok"
+
+
+def random_scenario(rng: np.random.Generator, index: int, trace_dir) -> list[str]:
+    """One scenario's --set list: a law, a tissue, a contact mode, a motion, an intent and a channel."""
+    pick = lambda items: items[int(rng.integers(len(items)))]  # noqa: E731
+    law = ["adaptive", "pd", "passive_pd", "wave"][index % 4]
+    args = [f"simulation.duration={pick([0.2, 0.3, 0.5])}", f"simulation.log_rate={pick([1000, 1000, 200])}",
+            f'simulation.integrator="{INTEGRATORS[(index // 4) % 4]}"', f'controller.law="{law}"',
+            f"master.q0=[{rng.uniform(-0.5, 0.8):.3f}, {rng.uniform(-0.3, 0.9):.3f}]",
+            f"slave.q0=[{rng.uniform(-0.5, 0.8):.3f}, {rng.uniform(-0.3, 0.9):.3f}]",
+            f"slave.m2={rng.uniform(2.0, 5.0):.3f}", f"operator.intent_omega={rng.uniform(0.1, 20):.3f}"]
+    if law == "adaptive":
+        args.append(f"controller.leakage={pick([0.0, 0.5, 3.0])}")
+    else:
+        args.append(f'controller.{law}.gravity="{pick(["estimate", "true", "none"])}"')
+    model = ["elastic", "kelvin_voigt", "kelvin_boltzmann", "maxwell", "hunt_crossley", "fractional"][index % 6]
+    args.append(f'tissue.model="{model}"')
+    if model == "fractional":
+        args.append(f"tissue.fractional.memory={pick([0.05, 0.3])}")
+    if model == "hunt_crossley":
+        args.append(f"tissue.hunt_crossley.exponent={pick([1.5, 2.0, 1.2])}")
+    if rng.random() < 0.5:
+        args += ['tissue.contact="unilateral"', f"tissue.surface_offset={pick([-0.002, 0.0, 0.003])}",
+                 f"tissue.surface_amplitude={pick([0.002, 0.006])}"]
+    if rng.random() < 0.4:
+        args += ['tissue.motion="cardiac"', f"tissue.heart_rate={rng.uniform(1, 8):.2f}",
+                 f"tissue.respiration_rate={rng.uniform(0.2, 2):.2f}"]
+    else:
+        args += [f"tissue.active_omega={rng.uniform(1, 30):.2f}", f"tissue.surface_omega={rng.uniform(1, 40):.2f}"]
+    if rng.random() < 0.3:
+        args += ['operator.intent="waypoints"',
+                 "operator.waypoints=[[0, 0, 0], [0.1, 0.01, -0.005], [0.15, 0.01, -0.005], [0.4, 0, 0.002]]"]
+    # the channel
+    minimum = 1 if law == "wave" else 0
+    delays = [d for d in (0.0, 0.001, 0.003, 0.02, 0.05) if round(d / 0.001) >= minimum]
+    args += [f"channel.forward_delay={pick(delays)}", f"channel.backward_delay={pick(delays)}",
+             f"channel.seed={int(rng.integers(1000))}"]
+    feature = index % 5
+    if feature == 0:
+        args += [f'channel.jitter="{pick(["uniform", "normal", "exponential", "pareto"])}"',
+                 f"channel.jitter_scale={pick([0.001, 0.004])}"]
+    elif feature == 1:
+        args += [f'channel.loss="{pick(["bernoulli", "gilbert_elliott"])}"', "channel.loss_rate=0.2",
+                 "channel.ge_good_to_bad=0.1", "channel.ge_bad_to_good=0.4", "channel.ge_loss_good=0.05"]
+    elif feature == 2:
+        args += ['channel.jitter="normal"', "channel.jitter_scale=0.003", "channel.playout_delay=0.01",
+                 f"channel.send_period={pick([0.001, 0.002, 0.003])}"]
+    elif feature == 3:
+        # half-millisecond delays: exact ties for the round-half-to-even rule
+        path = trace_dir / f"trace{index}.txt"
+        path.write_text("\n".join(pick(["0.5", "1.5", "2.5", "lost", "", "4", "12.5", "0"]) for _ in range(37)))
+        args += [f'channel.forward_trace="{path}"', f'channel.{pick(["backward", "forward"])}_trace="{path}"']
+    else:
+        args += ["channel.delay_amplitude=0.004", f"channel.delay_frequency={rng.uniform(1, 30):.2f}",
+                 'channel.preset="lan"' if law != "wave" else "channel.jitter_scale=0"]
+    return args
+
+
+SCENARIOS = 20
+
+
+@pytest.mark.parametrize("index", range(SCENARIOS))
+def test_randomized_scenarios(tmp_path, index):
+    rng = np.random.default_rng(1000 + index)
+    args = random_scenario(rng, index, tmp_path)
+    status, summary = both(tmp_path, args)
+    assert status in ("ok", "diverged")
+    assert all(isinstance(v, (int, float)) or v is None for v in summary["network"]["forward"].values())
+
+
+def test_the_randomized_scenarios_cover_every_feature(tmp_path):
+    """The draw above reaches every law, tissue, contact mode, motion, intent, integrator and channel
+    feature (so a new engine disagreement cannot hide in an untested corner)."""
+    drawn = " ".join(" ".join(random_scenario(np.random.default_rng(1000 + i), i, tmp_path))
+                     for i in range(SCENARIOS))
+    for word in ('"adaptive"', '"pd"', '"passive_pd"', '"wave"', '"elastic"', '"kelvin_voigt"',
+                 '"kelvin_boltzmann"', '"maxwell"', '"hunt_crossley"', '"fractional"', '"unilateral"',
+                 '"cardiac"', '"waypoints"', '"euler"', '"rk4"', '"implicitfast"', '"implicit"', "jitter=",
+                 '"bernoulli"', '"gilbert_elliott"', "playout_delay", "send_period=0.002", "_trace=",
+                 "delay_amplitude", '"lan"', "forward_delay=0.0 ", '"estimate"', '"true"', '"none"'):
+        assert word in drawn + " ", word
+
+
+def test_round_half_to_even_on_trace_ties():
+    """A traced delay of 0.5, 1.5, 2.5 ms at dt = 1 ms rounds half to even (Python's round): 0, 2, 2."""
+    from telesurg.network import channel
+    from telesurg.network.plan import plan_direction
+
+    s = load_scenario(None, ["simulation.duration=0.01", "channel.forward_trace_ms=[0.5, 1.5, 2.5, 3.5]"])
+    plan = plan_direction(s, "forward", 0)
+    got = [channel.packet_delay(plan.params, 0, plan.draws, 0, k) for k in range(4)]
+    assert got == [round(x / 1000 / 0.001) for x in (0.5, 1.5, 2.5, 3.5)] == [0, 2, 2, 4]
+    assert all(math.isfinite(x) for x in plan.draws)

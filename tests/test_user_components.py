@@ -1,0 +1,94 @@
+"""A user's own control law by import path (``controller.law = "package.module:ClassName"``).
+
+tests/user_components.py holds the classes; tests/ is on sys.path in this
+process (pytest's rootdir conftest) and is put on PYTHONPATH for child processes.
+"""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from spec_model import direction, events, state_messages
+from telesurg.mcaplog import read_state_log
+
+from _cli import cli, one_line, telesurg
+
+TESTS = Path(__file__).resolve().parent
+LAW = ["--set", 'controller.law="user_components:MyLaw"', "--set", "controller.custom.stiffness=55",
+       "--set", "controller.custom.damping=4.5", "--set", "simulation.duration=0.3",
+       "--set", "simulation.log_rate=1000", "--set", "channel.forward_delay=0.02",
+       "--set", "channel.backward_delay=0.05"]
+PYTHON = ["--set", 'simulation.engine="python"']
+
+
+def test_a_user_law_runs_through_the_normal_runner(tmp_path):
+    """Logged, summarised, with events; torques are the user's law on the sample the channel holds."""
+    status, out, err = cli("run", *LAW, *PYTHON, "--out", tmp_path / "a")
+    assert status == 0, err
+    log = read_state_log(tmp_path / "a")
+    s = log.scenario()
+    assert s.controller.law == "user_components:MyLaw" and dict(s.controller.custom) == {"stiffness": 55,
+                                                                                          "damping": 4.5}
+    assert log.t.size == 301 and "master.theta_hat" not in log.fields
+    f, b = direction(s, "forward"), direction(s, "backward")
+    for side, other, d in (("master", "slave", b), ("slave", "master", f)):
+        q, dq = log[f"{side}.q"], log[f"{side}.dq"]
+        np.testing.assert_allclose(log[f"{side}.tau"], 55 * (log[f"{other}.q"][d.source()] - q) - 4.5 * dq,
+                                   rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(log["forward_age"], f.age() * 0.001)
+    summary = json.loads((tmp_path / "a" / "summary.json").read_text())
+    assert summary["status"] == "ok" and summary["engine"] == "python"
+    assert summary["controller"] == {"law": "user_components:MyLaw", "margin": None}
+    assert summary["network"]["forward"]["sent"] == 301
+    texts = [m for _, m in events(tmp_path / "a")]
+    assert texts[0].startswith("run started") and texts[-1] == "run finished at t = 0.300 s"
+    # --from re-runs it from the log alone
+    status, _, err = cli("run", "--from", tmp_path / "a" / "run.mcap", "--out", tmp_path / "b")
+    assert status == 0, err
+    assert state_messages(tmp_path / "a") == state_messages(tmp_path / "b")
+
+
+def test_received_has_one_shape_from_the_first_step(paper):
+    """received is the held payload (message 4, sender's q 2, tip 2) at every call, step 0 included."""
+    from telesurg.engine.python import PythonRun
+    from telesurg.runner import installed
+    from telesurg.scenario import load_scenario
+
+    s = load_scenario(None, ['controller.law="user_components:MyLaw"', 'simulation.engine="python"',
+                             "simulation.duration=0.01"])
+    run = PythonRun(s)
+    with installed(run.loop):
+        run.advance(5)
+    assert run.loop.master.shapes == run.loop.slave.shapes == {8}
+
+
+def test_theta_hat_is_logged_when_the_law_has_one(tmp_path):
+    status, _, err = cli("run", *LAW[:-4], "--set", 'controller.law="user_components:EstimatingLaw"', *PYTHON,
+                         "--out", tmp_path)
+    assert status == 0, err
+    np.testing.assert_array_equal(read_state_log(tmp_path)["slave.theta_hat"][-1], [0.1, 0.2, 0.3])
+
+
+def child(*args):
+    return telesurg(*args, env={"PYTHONPATH": str(TESTS)})
+
+
+def test_the_native_engine_refuses_a_user_law_in_one_line(tmp_path):
+    result = child("run", *LAW, "--out", tmp_path / "x")
+    assert result.returncode == 2
+    one_line(result.stderr, "controller.law", "user_components:MyLaw", 'simulation.engine = "python"')
+    assert not (tmp_path / "x").exists()
+
+
+@pytest.mark.parametrize("path,words", [
+    ("no_such_module_here:MyLaw", ["cannot import", "no_such_module_here"]),
+    ("user_components:Missing", ["has no class Missing"]),
+    ("user_components:not_a_class", ["has no class not_a_class"]),
+    ("user_components:NoTorque", ["lacks", "torque"]),
+])
+def test_a_law_that_cannot_be_used_exits_2(tmp_path, path, words):
+    result = child("run", *LAW, *PYTHON, "--set", f'controller.law="{path}"', "--out", tmp_path / "x")
+    assert result.returncode == 2
+    one_line(result.stderr, "controller.law", *words)
