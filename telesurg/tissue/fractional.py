@@ -37,7 +37,8 @@ STIFFNESS, COEFFICIENT, SCALE, TAPS, WEIGHTS = 0, 1, 2, 3, 4
 
 
 def taps(config: Config, dt: float) -> int:
-    return max(1, round(config.memory / dt))
+    """L = round(memory/dt); a memory under half a step gives L = 0, an empty sum: D^nu = 0."""
+    return round(config.memory / dt)
 
 
 def weights(order: float, n: int) -> list[float]:
