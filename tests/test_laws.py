@@ -248,3 +248,23 @@ def test_wave_takes_a_packet_delay_below_one_step_as_one_step(tmp_path):
     # without the one-step floor, some packets would have had zero delay
     plain = direction(s, "forward", 0)
     assert (plain.delays == 0).any()
+
+
+def test_law_defaults_are_the_spec_figures():
+    c = load_scenario(None).controller
+    assert (c.law, c.leakage) == ("adaptive", 0.0)
+    assert (c.pd.stiffness, c.pd.damping, c.pd.gravity) == (100.0, 20.0, "estimate")
+    p = c.passive_pd
+    assert (p.stiffness, p.velocity_gain, p.dissipation, p.extra_damping, p.gravity) == (100.0, 5.0, None, 1.0,
+                                                                                         "estimate")
+    w = c.wave
+    assert (w.impedance, w.stiffness, w.damping, w.gravity) == (10.0, 100.0, 10.0, "estimate")
+
+
+@pytest.mark.parametrize("key", ["controller.pd.stiffness=0", "controller.pd.damping=-1",
+                                 "controller.wave.impedance=0", "controller.passive_pd.velocity_gain=0",
+                                 'controller.pd.gravity="maybe"', 'controller.law="lqr"'])
+def test_bad_law_values_exit_2_naming_the_key(key):
+    status, _, err = cli("run", "--set", key, "--out", "/nonexistent/x")
+    assert status == 2
+    one_line(err, key.partition("=")[0])

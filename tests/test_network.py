@@ -496,3 +496,20 @@ def test_every_new_key_at_its_default_is_the_paper_run(tmp_path):
     for name in ("forward", "backward"):
         assert a["network"][name] | {} == {"sent": 501, "lost": 0, "stale": 0, "max_age": pytest.approx(0.1),
                                            "mean_age": pytest.approx(sum(min(k, 100) for k in range(501)) / 501e3)}
+
+
+def test_channel_defaults_are_the_spec_figures():
+    c = load_scenario(None).channel
+    assert (c.forward_delay, c.backward_delay, c.send_period, c.delay_amplitude, c.delay_frequency) == (
+        0.1, 0.1, None, 0.0, 0.0)
+    assert (c.jitter, c.jitter_scale, c.pareto_shape, c.loss, c.loss_rate) == ("none", 0.0, 3.0, "none", 0.0)
+    assert (c.ge_good_to_bad, c.ge_bad_to_good, c.ge_loss_good, c.ge_loss_bad) == (0.01, 0.5, 0.0, 1.0)
+    assert (c.playout_delay, c.forward_trace, c.backward_trace, c.seed, c.preset) == (0.0, "", "", 0, "none")
+
+
+@pytest.mark.parametrize("key", ["channel.loss_rate=1.5", "channel.ge_good_to_bad=-0.1", "channel.ge_loss_bad=2",
+                                 'channel.jitter="gamma"', 'channel.loss="always"', "channel.playout_delay=0.0005"])
+def test_bad_channel_values_exit_2_naming_the_key(key):
+    status, _, err = cli("run", "--set", key, "--out", "/nonexistent/x")
+    assert status == 2
+    one_line(err, key.partition("=")[0])

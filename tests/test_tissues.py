@@ -505,3 +505,24 @@ def test_summary_says_when_kelvin_boltzmann_is_not_passive(tmp_path, damping, pa
     """passive: alpha >= beta gamma (beta 100.76, gamma 0.06: the limit is 6.0456)."""
     _, _, summary = tissue_log(tmp_path, "kelvin_boltzmann", f"tissue.damping={damping}", duration=0.01)
     assert summary["tissue"]["passive"] is passive
+
+
+def test_fractional_memory_under_half_a_step_has_no_taps():
+    """L = round(memory/dt) = 0: the sum over j < L is empty, so F = k delta + a (no derivative)."""
+    model, _ = driven('tissue.model="fractional"', "tissue.fractional.memory=0.0004", "tissue.active_amplitude=0")
+    model.force(0.0, (0.0, 0.0), (0.0, 0.0))
+    for k, x in enumerate((0.001, 0.003, 0.002), start=1):
+        assert model.force(k * 0.001, (x, 0.0), (0.0, 0.0))[0] == pytest.approx(100.76 * x, rel=1e-15)
+
+
+def test_tissue_defaults_are_the_spec_table():
+    t = load_scenario(None).tissue
+    assert (t.model, t.contact, t.motion) == ("kelvin_boltzmann", "attached", "sinusoid")
+    assert t.elastic.stiffness == 100.76
+    assert (t.kelvin_voigt.stiffness, t.kelvin_voigt.damping) == (100.76, 30.76)
+    assert (t.maxwell.stiffness, t.maxwell.damping) == (100.76, 30.76)
+    assert (t.hunt_crossley.stiffness, t.hunt_crossley.damping, t.hunt_crossley.exponent) == (3000.0, 1350.0, 1.5)
+    f = t.fractional
+    assert (f.stiffness, f.coefficient, f.order, f.memory) == (100.76, 30.0, 0.3, 2.0)
+    assert (t.stiffness, t.damping, t.relaxation_time) == (100.76, 30.76, 0.06)
+    assert load_scenario(None).metrics.force_limit == 1.0
