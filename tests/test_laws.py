@@ -11,18 +11,19 @@ log prints each float as its shortest round-trip decimal) by the same formula
 in a different order of operations, so it agrees to rounding: 1e-10 N m on
 torques of at most a few hundred N m (1e-12 relative) leaves room while any
 wrong sample (one step off: a change of O(dt q'') ~ 1e-3 N m or more), sign
-or gain is caught by orders of magnitude.
+or gain is caught by orders of magnitude. The same reasoning gives 1e-13 on theta_hat(k+1)
+(values O(1), increments dt Gamma Y^T r ~ 1e-3) and 1e-12 relative on summary margins
+(one division of logged-to-shortest-decimal ages).
 """
 
 import math
 
 import numpy as np
 import pytest
-
-from spec_model import base_args, direction, gravity, gravity_theta, regressor, run_and_read
-from telesurg.scenario import ScenarioError, load_scenario
-
 from _cli import cli, one_line
+from spec_model import base_args, direction, gravity, gravity_theta, regressor, run_and_read
+
+from telesurg.scenario import ScenarioError, load_scenario
 
 ATOL = 1e-10
 

@@ -14,12 +14,11 @@ import math
 
 import numpy as np
 import pytest
-
+from _cli import cli, one_line
 from spec_model import base_args, direction, network_figures, run_and_read, state_messages
+
 from telesurg.network.draws import gilbert_elliott_states, jitter_draws, loss_draws, packet_draws, streams
 from telesurg.scenario import ScenarioError, load_scenario
-
-from _cli import cli, one_line
 
 
 def scenario(*overrides, duration=0.3):
@@ -37,6 +36,7 @@ def check_ages(s, log, min_steps=0):
 
 
 def check_counters(s, summary, f, b):
+    """Counters exactly; ages to 1e-12 relative (a sum of whole steps times dt, in another order)."""
     dt = s.simulation.timestep
     for name, d in (("forward", f), ("backward", b)):
         got, want = summary["network"][name], network_figures(d, dt)

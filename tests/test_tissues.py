@@ -5,12 +5,11 @@ logged runs are re-derived step by step by an independent implementation of
 the tables (tests/spec_model.py) from the logged slave tip alone.
 """
 
-import json
 import math
 
 import numpy as np
 import pytest
-
+from _cli import cli, one_line
 from spec_model import (
     base_args,
     cardiac_waveform,
@@ -21,6 +20,7 @@ from spec_model import (
     tip_and_velocity,
     tissue_run,
 )
+
 from telesurg import metrics as M
 from telesurg.engine.components import pack
 from telesurg.engine.python import KernelTissue
@@ -28,8 +28,6 @@ from telesurg.motion import motion as motion_kernel
 from telesurg.operator import waypoints as waypoints_intent
 from telesurg.scenario import ScenarioError, load_scenario
 from telesurg.summary import run_summary
-
-from _cli import cli, one_line
 
 
 def driven(*overrides, timestep=0.001):
@@ -93,6 +91,7 @@ def test_maxwell_constant_rate_and_relaxation():
 
 
 def test_maxwell_adds_the_active_force_to_the_applied_state():
+    """With no strain rate the state stays 0 and the applied force is a(t) alone (1e-16: one sin)."""
     model, s = driven('tissue.model="maxwell"', "tissue.active_amplitude=0.3", "tissue.active_omega=5")
     for k in range(5):
         t = k * 0.001
@@ -102,7 +101,9 @@ def test_maxwell_adds_the_active_force_to_the_applied_state():
 @pytest.mark.parametrize("exponent", [1.5, 2.0, 1.0])
 def test_hunt_crossley_power_law(exponent):
     """F = k |delta|^n sign(delta) + lambda |delta|^n delta' + a: doubling delta at rest multiplies F by
-    2^n; the damping term scales with |delta|^n too; the spring's sign follows delta (attached)."""
+    2^n; the damping term scales with |delta|^n too; the spring's sign follows delta (attached).
+    Relative 1e-13..1e-12 for one pow and a few products; 1e-10 for the damping term, a difference of
+    two forces where the spring term cancels (losing ~3 digits)."""
     k_, lam = 3000.0, 1350.0
     model, _ = driven('tissue.model="hunt_crossley"', f"tissue.hunt_crossley.exponent={exponent}",
                       "tissue.active_amplitude=0")
@@ -117,6 +118,8 @@ def test_hunt_crossley_power_law(exponent):
 
 
 def test_elastic_and_kelvin_voigt_are_algebraic():
+    """F = k delta (+ b delta') + a from this step's inputs alone; 1e-12 relative (deltas are
+    differences of tip positions, exact to ~1e-16 m)."""
     for name, rate_gain in (("elastic", 0.0), ("kelvin_voigt", 30.76)):
         model, _ = driven(f'tissue.model="{name}"', "tissue.active_amplitude=0.2", "tissue.active_omega=3")
         model.force(0.0, (0.1, 0.2), (0.0, 0.0))
@@ -317,8 +320,8 @@ def test_cardiac_waveform_and_its_derivative():
     t_ = s.tissue
     scale = sum(t_.cardiac_harmonics) + sum(t_.respiration_harmonics)
     h = 1e-5
-    third = sum(c * (i * 2 * math.pi * f) ** 3 for f, cs in ((1.4, t_.cardiac_harmonics), (0.3, t_.respiration_harmonics))
-                for i, c in enumerate(cs, start=1))
+    series = ((1.4, t_.cardiac_harmonics), (0.3, t_.respiration_harmonics))
+    third = sum(c * (i * 2 * math.pi * f) ** 3 for f, cs in series for i, c in enumerate(cs, start=1))
     for t in np.linspace(0.0, 7.0, 301):
         a, ws, dws = motion_kernel(p.motion_code, p.motion, 0, float(t))
         w, dw = cardiac_waveform(t_, float(t))
@@ -337,6 +340,8 @@ def test_cardiac_defaults_are_the_spec_figures():
 
 
 def test_cardiac_motion_in_a_logged_run(tmp_path):
+    """Logged a(t) and surface height (penetration + y_tip) follow A w(t) from the logged time; 1e-15:
+    the same sums of sines in another order, on values below 1."""
     s, log, _ = tissue_log(tmp_path, "kelvin_voigt", *CARDIAC, 'tissue.contact="unilateral"',
                            "tissue.surface_offset=0.001")
     dt = s.simulation.timestep
@@ -387,7 +392,8 @@ def test_minimum_jerk_endpoints_zero_end_velocity_and_acceleration_and_holding()
 
 
 def test_waypoint_operator_re_derived_from_the_log(tmp_path):
-    """F_h = K_h (x_d - x_home) - (K_h (x - x_home) + B_h x' + M_h x''), x'' over the previous step."""
+    """F_h = K_h (x_d - x_home) - (K_h (x - x_home) + B_h x' + M_h x''), x'' over the previous step.
+    1e-9 N as in tests/test_loop.py: M_h x'' divides a velocity difference of logged floats by dt."""
     rows = ", ".join(f"[{t}, {x}, {y}]" for t, x, y in WAYPOINTS)
     s, log, _ = tissue_log(tmp_path, "kelvin_boltzmann", 'operator.intent="waypoints"', f"operator.waypoints=[{rows}]",
                            duration=0.4)

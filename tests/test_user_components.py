@@ -9,11 +9,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-from spec_model import direction, events, state_messages
-from telesurg.mcaplog import read_state_log
-
 from _cli import cli, one_line, telesurg
+from spec_model import direction, events, state_messages
+
+from telesurg.mcaplog import read_state_log
 
 TESTS = Path(__file__).resolve().parent
 LAW = ["--set", 'controller.law="user_components:MyLaw"', "--set", "controller.custom.stiffness=55",
@@ -24,7 +23,8 @@ PYTHON = ["--set", 'simulation.engine="python"']
 
 
 def test_a_user_law_runs_through_the_normal_runner(tmp_path):
-    """Logged, summarised, with events; torques are the user's law on the sample the channel holds."""
+    """Logged, summarised, with events; torques are the user's law on the sample the channel holds
+    (1e-12 N m: one product and difference of logged floats per term)."""
     status, out, err = cli("run", *LAW, *PYTHON, "--out", tmp_path / "a")
     assert status == 0, err
     log = read_state_log(tmp_path / "a")
