@@ -92,3 +92,15 @@ def test_a_law_that_cannot_be_used_exits_2(tmp_path, path, words):
     result = child("run", *LAW, *PYTHON, "--set", f'controller.law="{path}"', "--out", tmp_path / "x")
     assert result.returncode == 2
     one_line(result.stderr, "controller.law", *words)
+
+
+def test_a_law_may_answer_in_numpy(tmp_path):
+    """NumPy arrays for the message, torques and theta_hat give the same run as tuples of floats."""
+    for name, law in (("tuples", "MyLaw"), ("numpy", "NumpyLaw")):
+        status, _, err = cli("run", *LAW, *PYTHON, "--set", f'controller.law="user_components:{law}"',
+                             "--out", tmp_path / name)
+        assert status == 0, err
+    a, b = read_state_log(tmp_path / "tuples"), read_state_log(tmp_path / "numpy")
+    for key in ("master.tau", "slave.tau", "slave.q", "sync_error"):
+        np.testing.assert_array_equal(a[key], b[key])
+    np.testing.assert_array_equal(b["master.theta_hat"][0], [0.1, 0.2, 0.3])

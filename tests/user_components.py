@@ -39,3 +39,23 @@ class NoTorque:
 
 
 not_a_class = 3
+
+
+class NumpyLaw(MyLaw):
+    """MyLaw returning NumPy arrays, with a NumPy theta_hat: any sequence of numbers will do."""
+
+    def __init__(self, params: dict, context) -> None:
+        import numpy as np
+
+        super().__init__(params, context)
+        self.theta_hat = np.array([0.1, 0.2, 0.3])
+
+    def message(self, q, dq, received):
+        import numpy as np
+
+        return np.asarray(super().message(q, dq, received))
+
+    def torque(self, q, dq, received):
+        import numpy as np
+
+        return np.asarray(super().torque(q, dq, received))

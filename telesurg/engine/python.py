@@ -125,6 +125,12 @@ class ComponentContext:
         self.side = side_context(scenario, role) if role in ("master", "slave") else None
 
 
+def _theta_hat(law) -> tuple[float, float, float]:
+    """A law's theta_hat as three floats, zeros when it has none (a user's may be any sequence)."""
+    theta = getattr(law, "theta_hat", None)
+    return (0.0, 0.0, 0.0) if theta is None else tuple(float(v) for v in theta)
+
+
 def _custom(scenario, key: str, path: str, params, role: str):
     return import_component(key, path)(dict(params), ComponentContext(scenario, role))
 
@@ -241,10 +247,10 @@ class ClosedLoop:
         # 1. tips; 2. operator and tissue
         xm, ym, vxm, vym = tip_terms(qm[0], qm[1], dqm[0], dqm[1], l1m, l2m)
         xs, ys, vxs, vys = tip_terms(qs[0], qs[1], dqs[0], dqs[1], l1s, l2s)
-        fhx, fhy = self.operator.force(t, (xm, ym), (vxm, vym))
+        fhx, fhy = map(float, self.operator.force(t, (xm, ym), (vxm, vym)))  # a user's may return NumPy
         tissue = self.tissue
         was_in_contact = tissue.in_contact if self.unilateral else 0.0
-        fex, fey = tissue.force(t, (xs, ys), (vxs, vys))
+        fex, fey = map(float, tissue.force(t, (xs, ys), (vxs, vys)))
 
         # 3. network
         forward, backward = self.forward, self.backward
@@ -253,8 +259,8 @@ class ClosedLoop:
         initial = self._initial
         held_b = at_master[0] if at_master is not None else (initial[1] if initial else ZERO_PAYLOAD)
         held_f = at_slave[0] if at_slave is not None else (initial[0] if initial else ZERO_PAYLOAD)
-        mm = tuple(self.master.message(qm, dqm, held_b))
-        ms = tuple(self.slave.message(qs, dqs, held_f))
+        mm = tuple(map(float, self.master.message(qm, dqm, held_b)))
+        ms = tuple(map(float, self.slave.message(qs, dqs, held_f)))
         mm = (mm + ZERO_MESSAGE)[:4]
         ms = (ms + ZERO_MESSAGE)[:4]
         if k == 0:
@@ -268,10 +274,10 @@ class ClosedLoop:
         age_b = k - (sent_b if sent_b > 0.0 else 0.0)
 
         # 4. torques; theta_hat(k) before torque() advances it
-        theta_m = getattr(self.master, "theta_hat", None) or (0.0, 0.0, 0.0)
-        theta_s = getattr(self.slave, "theta_hat", None) or (0.0, 0.0, 0.0)
-        tau_m = self.master.torque(qm, dqm, held_b)
-        tau_s = self.slave.torque(qs, dqs, held_f)
+        theta_m = _theta_hat(self.master)
+        theta_s = _theta_hat(self.slave)
+        tau_m = tuple(map(float, self.master.torque(qm, dqm, held_b)))
+        tau_s = tuple(map(float, self.slave.torque(qs, dqs, held_f)))
         if not torque_in_bounds(tau_m[0], tau_m[1], tau_s[0], tau_s[1]):
             raise Diverged(t, REASONS[REASON_TORQUE])
 
