@@ -280,6 +280,20 @@ def verdict(report: LogReport) -> str:
             f"{report.messages:,} readable messages into a complete file")
 
 
+def _preset_refills(data: dict, overrides: list[str]) -> dict:
+    """A logged scenario sets every key, so a preset set on top of it would fill nothing: drop the
+    keys presets fill (those not overridden too), so the new preset fills them as in a fresh file."""
+    from telesurg.network.config import PRESETS
+    from telesurg.scenario import parse_override
+
+    paths = [parse_override(text)[0] for text in overrides]
+    if ["channel", "preset"] not in paths or not isinstance(data.get("channel"), dict):
+        return data
+    given = {p[1] for p in paths if len(p) == 2 and p[0] == "channel"}
+    filled = {key for preset in PRESETS.values() for key in preset} - given
+    return {**data, "channel": {k: v for k, v in data["channel"].items() if k not in filled}}
+
+
 def logged_scenario(run: str | Path, overrides: list[str] = ()) -> Scenario:
     """The scenario a log was made with (its ``scenario`` metadata), plus any --set overrides.
 
@@ -304,6 +318,7 @@ def logged_scenario(run: str | Path, overrides: list[str] = ()) -> Scenario:
         raise LogError(f"{path}: scenario metadata is not JSON ({short_text(str(exc), 120)})") from None
     if not isinstance(data, dict):
         raise LogError(f"{path}: scenario metadata is not a table of sections")
+    data = _preset_refills(data, overrides)
     data = with_overrides(data, overrides)
     if isinstance(data.get("channel"), dict):  # a trace file given by --set: read it, relative to cwd
         data["channel"] = embed_traces(data["channel"], Path.cwd())

@@ -513,3 +513,17 @@ def test_bad_channel_values_exit_2_naming_the_key(key):
     status, _, err = cli("run", "--set", key, "--out", "/nonexistent/x")
     assert status == 2
     one_line(err, key.partition("=")[0])
+
+
+def test_a_preset_set_on_a_logged_scenario_fills_its_keys(tmp_path):
+    """--from a log with --set channel.preset: the log set every key, the preset still takes effect."""
+    from telesurg.mcapcheck import logged_scenario
+    from telesurg.runner import simulate
+
+    simulate(load_scenario(None, ["simulation.duration=0.05"]), tmp_path, progress=False, scene=False)
+    rerun = logged_scenario(tmp_path / "run.mcap", ["channel.preset=satellite"])
+    assert (rerun.channel.forward_delay, rerun.channel.jitter, rerun.channel.loss) == (0.3, "normal",
+                                                                                     "gilbert_elliott")
+    kept = logged_scenario(tmp_path / "run.mcap", ["channel.preset=satellite", "channel.forward_delay=0.2"])
+    assert (kept.channel.forward_delay, kept.channel.backward_delay) == (0.2, 0.3)
+    assert logged_scenario(tmp_path / "run.mcap").channel.forward_delay == 0.1

@@ -185,7 +185,6 @@ def _layout(scenario, packs: Packs, row_capacity: int, event_capacity: int, nq: 
     at["s_tissue"] = mem.block(packs.tissue.state)
     at["s_operator"] = mem.block(packs.operator.state)
     at["accumulators"] = mem.block(packs.accumulators)
-    at["misc"] = mem.reserve(L.MISC_SIZE)
     size = len(h) - state
     image = mem.block(h[state:state + size])
     width = L.row_width(nq)
@@ -202,7 +201,7 @@ def _layout(scenario, packs: Packs, row_capacity: int, event_capacity: int, nq: 
         L.H_S_SLAVE: at["s_slave"], L.H_P_FORWARD: at["p_forward"], L.H_S_FORWARD: at["s_forward"],
         L.H_P_BACKWARD: at["p_backward"], L.H_S_BACKWARD: at["s_backward"], L.H_P_TISSUE: at["p_tissue"],
         L.H_S_TISSUE: at["s_tissue"], L.H_P_MOTION: at["p_motion"], L.H_P_OPERATOR: at["p_operator"],
-        L.H_S_OPERATOR: at["s_operator"], L.H_ACCUMULATORS: at["accumulators"], L.H_MISC: at["misc"],
+        L.H_S_OPERATOR: at["s_operator"], L.H_ACCUMULATORS: at["accumulators"],
         L.H_STATE: state, L.H_STATE_SIZE: size, L.H_IMAGE: image, L.H_NQ: nq,
     }
     for index, value in header.items():

@@ -96,6 +96,10 @@ class KernelTissue:
         return self.state[contact.HEIGHT]
 
     @property
+    def rest(self) -> float:
+        return self.state[contact.REST]
+
+    @property
     def in_contact(self) -> float:
         return self.state[contact.IN_CONTACT]
 
@@ -283,8 +287,8 @@ class ClosedLoop:
 
         # 5. outputs, held over the step
         height = tissue.surface_height(t) if hasattr(tissue, "surface_height") else ys
-        if k == 0:
-            self._rest = height
+        if k == 0:  # a built-in tissue knows its body's rest; a user's is drawn about its first height
+            self._rest = tissue.rest if self.builtin_tissue else height
         ctrl = self._ctrl
         ctrl[cm1], ctrl[cm2] = tau_m
         ctrl[cs1], ctrl[cs2] = tau_s

@@ -46,7 +46,6 @@ from telesurg.engine.layout import (
     H_LAST_STEP,
     H_LAW,
     H_LOG_EVERY,
-    H_MISC,
     H_MOTION,
     H_P_BACKWARD,
     H_P_FORWARD,
@@ -85,7 +84,6 @@ from telesurg.engine.layout import (
     H_XFRC_M,
     H_XFRC_S,
     H_XFRC_T,
-    MISC_REST,
     R_ACTIVE,
     R_AGE_B,
     R_AGE_F,
@@ -235,15 +233,12 @@ def sample_step(U, k, qpos, qvel, ctrl, xfrc, xpos, xquat, warnings):
         return
 
     # 5. outputs, held over the step
-    misc = int(U[H_MISC])
     height = U[st + contact.HEIGHT]
-    if k == 0:
-        U[misc + MISC_REST] = height
     ctrl[cm1] = taum1
     ctrl[cm2] = taum2
     ctrl[cs1] = taus1
     ctrl[cs2] = taus2
-    ctrl[ct] = height - U[misc + MISC_REST]
+    ctrl[ct] = height - U[st + contact.REST]  # the drawn tissue body follows HEIGHT about its rest
     fm, fs, ft = int(U[H_XFRC_M]), int(U[H_XFRC_S]), int(U[H_XFRC_T])
     xfrc[fm] = fhx
     xfrc[fm + 2] = fhy

@@ -64,6 +64,8 @@ def tissue_force(P, p, S, s, x, y, vx, vy, a, surface, surface_rate):
         S[s + ORIGIN_X] = x
         S[s + ORIGIN_Y] = y
         S[s + TIP0] = y
+        # The tissue body's rest: its surface where build_plant placed it (offset only when unilateral).
+        S[s + REST] = y + P[p + OFFSET] if P[p + MODE] != 0.0 else y
     code = int(P[p + MODEL])
     m = p + MODEL_PARAMS
     axis = int(P[p + AXIS])
