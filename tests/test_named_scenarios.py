@@ -33,7 +33,7 @@ def test_the_package_ships_them():
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
     assert "telesurg.scenarios" in project["packages"]
     assert project["package-dir"]["telesurg.scenarios"] == "scenarios"
-    assert project["package-data"]["telesurg.scenarios"] == ["*.toml"]
+    assert project["package-data"]["telesurg.scenarios"] == ["*.toml", "sweeps/*.toml"]  # and the sweep specs
 
 
 def test_paper_is_the_default_scenario():

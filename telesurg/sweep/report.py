@@ -163,12 +163,17 @@ def draw(directory: str | Path, metric: str = "sync_rms", fmt: str = "png") -> S
                 values = y[mask & ~diverged & np.isfinite(y)]
                 data.append(values if values.size else [np.nan])
                 positions.append(ki + (gi - (len(groups) - 1) / 2) * width)
-            parts = ax.boxplot(data, positions=positions, widths=width * 0.9, patch_artist=True,
-                               manage_ticks=False)
             colour = plt.cm.tab10(gi % 10)
+            parts = ax.boxplot(data, positions=positions, widths=width * 0.8, patch_artist=True,
+                               manage_ticks=False, medianprops={"color": "black"},
+                               flierprops={"marker": ""})
             for box in parts["boxes"]:
-                box.set_facecolor(colour)
-            ax.plot([], [], "s", color=colour, label=f"{second} = {group}" if second else "runs that finished")
+                box.set_facecolor((*colour[:3], 0.25))
+                box.set_edgecolor(colour)
+            for x, values in zip(positions, data):  # every run, so a tight box is still seen
+                offsets = np.linspace(-0.25, 0.25, len(values)) * width if len(values) > 1 else [0.0]
+                ax.plot(np.asarray(offsets) + x, values, "o", color=colour, markersize=4, alpha=0.8)
+            ax.plot([], [], "o", color=colour, label=f"{second} = {group}" if second else "runs that finished")
         ax.set_xticks(range(len(keys)), [str(k) for k in keys])
         ax.set_xlabel(first)
         ax.set_ylabel(label)
