@@ -19,7 +19,7 @@ from typing import Any
 import foxglove
 import numpy as np
 import zstandard
-from foxglove.mcap import MCAPWriteOptions
+from foxglove.mcap import MCAPCompression, MCAPWriteOptions
 from mcap.exceptions import McapError
 from mcap.records import Attachment, Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
@@ -93,9 +93,10 @@ POSE_SCHEMA = {
 
 #: What a torn, truncated or corrupted MCAP file raises while it is streamed:
 #: the mcap reader's own errors, short reads inside a record (struct.error),
-#: and the decompressors' (zstandard's ZstdError, lz4's RuntimeError).
+#: the decompressors' (zstandard's ZstdError, lz4's RuntimeError), and a
+#: corrupted record length that asks for more memory than there is.
 READ_ERRORS = (McapError, ValueError, KeyError, TypeError, EOFError, OSError, struct.error,
-               zstandard.ZstdError, RuntimeError)
+               zstandard.ZstdError, RuntimeError, MemoryError, OverflowError)
 
 
 class LogError(RuntimeError):
@@ -120,8 +121,9 @@ class StateLogWriter:
         self.path = Path(path)
         self._encode = (encoder or StateEncoder(scenario.paper_law, scenario.tissue.contact == "unilateral")).state
         self.context = context or foxglove.Context()
-        # Single-threaded compression keeps the second core free for the next run.
-        options = MCAPWriteOptions(compression_threads=0)
+        # LZ4 costs a third of zstd's time per message, for files ~1.6x larger (README "run.mcap");
+        # single-threaded compression keeps the second core free for the next run.
+        options = MCAPWriteOptions(compression=MCAPCompression.Lz4, compression_threads=0)
         self._writer = foxglove.open_mcap(self.path, allow_overwrite=True, context=self.context,
                                           writer_options=options)
         self._state = foxglove.Channel(

@@ -114,6 +114,8 @@ class RunResult:
     status: str = "ok"  # "ok" | "diverged" | "failed" | "interrupted"
     message: str = ""
     files: dict[str, str] = field(default_factory=dict)
+    cpu_seconds: float = 0.0  # process CPU time over the loop, every thread
+    diverged_at: float | None = None  # sim time of the divergence, s
     operator: dict | None = None  # an operator session's counts (telesurg.teleop)
 
     @property
@@ -124,7 +126,7 @@ class RunResult:
         summary = run_summary(self.scenario, status=self.status, message=self.message, steps=self.steps,
                               wall_seconds=self.wall_seconds, engine=self.engine,
                               accumulators=self.accumulators, channel_states=self.channel_states,
-                              files=self.files)
+                              files=self.files, diverged_at=self.diverged_at)
         if self.operator is not None:
             summary["operator"] = self.operator
         return summary
@@ -189,6 +191,7 @@ def simulate(
     notify: Callable[[str], None] | None = None,
     callback_installed: bool = False,
     overlap: bool = True,
+    on_chunk: Callable[[int], None] | None = None,
     live_host: str = "127.0.0.1",
     operator=None,
 ) -> RunResult:
@@ -209,6 +212,7 @@ def simulate(
         callback_installed: the caller has installed the native callback (telesurg.batch, many
             runs on threads share it); only for the native engine.
         overlap: let a logged native run step its next chunk while it writes the last one.
+        on_chunk: called with the physics steps done after each chunk (a soak test samples RSS).
         operator: a telesurg.teleop.OperatorSession (python engine only): its component is the
             run's operator, it adds its server options, metadata and channels, and its
             summary goes into summary.json as "operator".
@@ -223,6 +227,7 @@ def simulate(
         if run.engine != "python":
             raise ValueError("an operator session runs on the python engine")
         run.loop.operator = operator.component
+    callback = None if callback_installed else callback_of(run)  # compiled or loaded before the clock starts
     dt = scenario.simulation.timestep
     writer = None
     scene_log = None
@@ -271,7 +276,7 @@ def simulate(
     status, message = "ok", ""
     bar = _progress(n, progress)
     interrupted: KeyboardInterrupt | None = None
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     if realtime is not None and notify is not None:
         notify(f"pacing at {realtime:g} sim s per wall s; Ctrl-C stops the run and finishes its log")
     pacer = _Pacer(realtime, writer) if realtime is not None else None
@@ -310,7 +315,7 @@ def simulate(
             run.advance(steps)
 
     try:
-        with contextlib.nullcontext() if callback_installed else installed(callback_of(run)):
+        with contextlib.nullcontext() if callback_installed else installed(callback):
             try:
                 start_chunk()
                 while True:
@@ -327,6 +332,8 @@ def simulate(
                     log(rows, events)
                     if bar is not None:
                         bar.update(reached - bar.n)
+                    if on_chunk is not None:
+                        on_chunk(reached)
                     if not more:
                         break
             finally:
@@ -351,7 +358,7 @@ def simulate(
         status, message = "failed", f"run failed at t = {run.steps_done * dt:.3f} s: {exc}"
         raise
     finally:
-        wall = time.perf_counter() - start
+        wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
         if bar is not None:
             bar.close()
         if scene_log is not None:
@@ -364,7 +371,8 @@ def simulate(
         if writer is not None:
             writer.close()
         result = RunResult(scenario, run.steps_done, wall, run.engine, run.accumulators().tolist(),
-                           run.channel_states(), status, message, files,
+                           run.channel_states(), status, message, files, cpu,
+                           end_t if status == "diverged" else None,
                            operator.summary() if operator is not None else None)
         if logging:
             Path(files["summary"]).write_text(json.dumps(result.summary(), indent=2) + "\n")

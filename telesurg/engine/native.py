@@ -25,7 +25,7 @@ from telesurg.engine import layout as L
 from telesurg.engine.checks import REASONS
 from telesurg.engine.components import Packs, pack
 from telesurg.engine.mjdata import verify
-from telesurg.model import Plant, build_plant, initial_data, warning_names
+from telesurg.model import Plant, initial_data, plant_for, warning_names
 
 _CALLBACK = None
 #: Seconds the last callback() call took to compile or load, and whether it compiled.
@@ -61,7 +61,9 @@ def user_cache_dir() -> Path:
 
 
 def cache_dir() -> Path:
-    """The packaged cache if it holds the callback, else the user's."""
+    """$TELESURG_NATIVE_CACHE if set, else the packaged cache if it holds the callback, else the user's."""
+    if os.environ.get("TELESURG_NATIVE_CACHE"):
+        return Path(os.environ["TELESURG_NATIVE_CACHE"]) / f"native-{cache_key()}"
     packaged = packaged_cache_dir()
     return packaged if any(packaged.glob("*.nbi")) else user_cache_dir()
 
@@ -183,7 +185,6 @@ def _layout(scenario, packs: Packs, row_capacity: int, event_capacity: int, nq: 
     at["s_tissue"] = mem.block(packs.tissue.state)
     at["s_operator"] = mem.block(packs.operator.state)
     at["accumulators"] = mem.block(packs.accumulators)
-    at["misc"] = mem.reserve(L.MISC_SIZE)
     size = len(h) - state
     image = mem.block(h[state:state + size])
     width = L.row_width(nq)
@@ -200,7 +201,7 @@ def _layout(scenario, packs: Packs, row_capacity: int, event_capacity: int, nq: 
         L.H_S_SLAVE: at["s_slave"], L.H_P_FORWARD: at["p_forward"], L.H_S_FORWARD: at["s_forward"],
         L.H_P_BACKWARD: at["p_backward"], L.H_S_BACKWARD: at["s_backward"], L.H_P_TISSUE: at["p_tissue"],
         L.H_S_TISSUE: at["s_tissue"], L.H_P_MOTION: at["p_motion"], L.H_P_OPERATOR: at["p_operator"],
-        L.H_S_OPERATOR: at["s_operator"], L.H_ACCUMULATORS: at["accumulators"], L.H_MISC: at["misc"],
+        L.H_S_OPERATOR: at["s_operator"], L.H_ACCUMULATORS: at["accumulators"],
         L.H_STATE: state, L.H_STATE_SIZE: size, L.H_IMAGE: image, L.H_NQ: nq,
     }
     for index, value in header.items():
@@ -208,8 +209,8 @@ def _layout(scenario, packs: Packs, row_capacity: int, event_capacity: int, nq: 
     return h, at
 
 
-def userdata_size(scenario, packs: Packs, row_capacity: int, event_capacity: int, nq: int) -> int:
-    return len(_layout(scenario, packs, row_capacity, event_capacity, nq)[0])
+#: MjData.userdata sizes are rounded up to a multiple of this (doubles).
+USERDATA_QUANTUM = 4096
 
 
 class NativeRun:
@@ -225,15 +226,19 @@ class NativeRun:
         self.scenario = scenario
         self.packs = pack(scenario)
         nq = 5  # both arms' two hinges and the tissue's slide (models/scene.xml), checked below
-        size = userdata_size(scenario, self.packs, row_capacity, event_capacity, nq)
-        self.plant = plant if plant is not None and plant.model.nuserdata == size else \
-            build_plant(scenario, nuserdata=size)
+        image, self.blocks = _layout(scenario, self.packs, row_capacity, event_capacity, nq)
+        # Rounded up, so scenarios that differ only in sizes (delays, say) share one compiled model.
+        size = -(-len(image) // USERDATA_QUANTUM) * USERDATA_QUANTUM
+        if plant is None or plant.model.nuserdata != size:
+            plant = plant_for(scenario, size)
+        self.plant = plant
         model = self.plant.model
         if model.nq != nq or model.nv != nq:
             raise RuntimeError(f"the native engine expects nq = nv = {nq}, the model has {model.nq}, {model.nv}")
         self.model = model
         self.data = initial_data(self.plant)
-        self.image, self.blocks = _layout(scenario, self.packs, row_capacity, event_capacity, nq)
+        self.image = image + [0.0] * (size - len(image))
+        self.image[L.H_SIZE] = float(size)
         self._fill_ids()
         verify(model, self.data)
         self.U = self.data.userdata
