@@ -19,6 +19,7 @@ from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory as ProtobufDecoderFactory
 
 from telesurg.foxglove_scene import EVENTS_TOPIC
+from telesurg.library import resolve
 from telesurg.mcaplog import STATE_TOPIC, read_state_log
 from telesurg.runner import simulate
 from telesurg.scenario import load_scenario
@@ -33,10 +34,10 @@ from telesurg.teleop import (
     replay_session,
 )
 
-# The README's session: the paper's adaptive law regulates both arms towards q = 0, against the hand,
-# so P+d coupling with exact gravity compensation, the arms starting alike, the tissue 5 cm under the slave.
-FREE = ['controller.law="pd"', 'controller.pd.gravity="true"', "slave.q0=[0.3, 0.2]",
-        'tissue.contact="unilateral"', "tissue.surface_offset=-0.05"]
+# The README's session, scenarios/teleop.toml: the paper's adaptive law regulates both arms towards
+# q = 0, against the hand, so P+d coupling with exact gravity compensation, the arms starting alike,
+# the tissue 5 cm under the slave.
+TELEOP = resolve("teleop")
 TWIST_ZERO = {"linear": {"x": 0.0, "y": 0.0, "z": 0.0}, "angular": {"x": 0.0, "y": 0.0, "z": 0.0}}
 
 
@@ -94,8 +95,8 @@ def test_a_malformed_or_out_of_range_command_is_dropped_with_a_reason(data, reas
 
 # -- the operator, in process ---------------------------------------------------------------------
 
-def _run(tmp_path, name, overrides, commands):
-    base = load_scenario(None, ['simulation.engine="python"', *overrides])
+def _run(tmp_path, name, overrides, commands, named=None):
+    base = load_scenario(named, ['simulation.engine="python"', *overrides])
     scenario, session = replay_session(base, commands, Path("commands"))
     result = simulate(scenario, tmp_path / name, progress=False, operator=session)
     assert result.status == "ok", result.message
@@ -118,13 +119,13 @@ def test_with_no_command_the_hand_holds_the_master_where_the_built_in_impedance_
 
 def test_target_velocity_and_force_commands_move_the_master(tmp_path):
     """Against the same run with no command: up 5 cm is most of 5 cm up; a velocity and a force push too."""
-    duration = ["simulation.duration=5", *FREE]
-    _, still = _run(tmp_path, "still", duration, [])
+    duration = ["simulation.duration=5"]
+    _, still = _run(tmp_path, "still", duration, [], TELEOP)
     base = read_state_log(still)["master.tip"]
     at = {t: round(t * 100) for t in (1.0, 2.0, 3.0, 5.0)}  # /telesurg/state rows, 100 Hz
 
     def moved(name, command):
-        _, log = _run(tmp_path, name, duration, [(1000, {**command, "from": "command"})])
+        _, log = _run(tmp_path, name, duration, [(1000, {**command, "from": "command"})], TELEOP)
         return read_state_log(log)["master.tip"] - base
 
     up = moved("target", {"target": [0.0, 0.05]})
@@ -266,9 +267,9 @@ def test_a_person_drives_the_master_over_websocket_and_the_replay_matches_byte_f
     from websockets.sync.client import connect
 
     out, replay = tmp_path / "session", tmp_path / "replay"
-    sets = [a for s in ["simulation.duration=12", *FREE] for a in ("--set", s)]
-    proc = subprocess.Popen([sys.executable, "-m", "telesurg", "run", "--live", "--port", "0", "--realtime", "2",
-                             "--operator", "foxglove", *sets, "--out", str(out)],
+    proc = subprocess.Popen([sys.executable, "-m", "telesurg", "run", "teleop", "--live", "--port", "0",
+                             "--realtime", "2", "--operator", "foxglove", "--set", "simulation.duration=12",
+                             "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         url = _read_line(proc, "live view: ", timeout=60).split()[2]
@@ -323,8 +324,8 @@ def test_a_person_drives_the_master_over_websocket_and_the_replay_matches_byte_f
     assert sum(f"publishes {COMMAND_TOPIC}" in e for e in events) == 2
 
     # The master moved accordingly: against the same run with nobody at the master.
-    scenario, still = replay_session(load_scenario(None, ["simulation.duration=12", 'simulation.engine="python"',
-                                                          *FREE]), [], Path("none"))
+    scenario, still = replay_session(load_scenario(TELEOP, ["simulation.duration=12", 'simulation.engine="python"']),
+                                     [], Path("none"))
     simulate(scenario, tmp_path / "still", progress=False, operator=still)
     tip = read_state_log(out)["master.tip"] - read_state_log(tmp_path / "still")["master.tip"]
     up_at, down_at = commands[0][0] // 10, commands[1][0] // 10  # rows of /telesurg/state, every 10 steps
