@@ -84,7 +84,7 @@ def loop_costs(duration: float, trials: int) -> None:
     print(f"  real-time factor, native + MCAP: {duration / logged:.0f}x")
 
 
-def batch_speedup(n: int, trials: int, duration: float = 2.0) -> None:
+def batch_speedup(n: int, trials: int, duration: float = 20.0) -> None:
     scenarios = [load_scenario(None, [f"simulation.duration={duration}",
                                       f"channel.forward_delay={0.001 * (i % 200)}"]) for i in range(n)]
     one, two = [], []

@@ -12,7 +12,7 @@ live WebSocket server on that context carry the same messages):
     /telesurg/events      foxglove.Log              run start and end, contact made or lost, divergence
 
 and two small derived signals a Plot panel cannot compute from /telesurg/state,
-JSON at log_rate, as /telesurg/state (the network and tissue layouts in docs/ plot them):
+JSON at scene_rate (the network and tissue layouts in docs/ plot them):
 
     /telesurg/network     telesurg.Network          per direction, packets sent and lost so far (a loss
                                                     is a NaN draw of the channel's plan, decided by the
@@ -142,9 +142,13 @@ class PacketCounts:
     def __init__(self, scenario: Scenario, direction: str) -> None:
         plan = plan_direction(scenario, direction, 0)  # the minimum delay does not decide a loss
         self.period = int(plan.params[packets.PERIOD])
-        sends = range(0, scenario.steps + 1, self.period)
-        self.lost_steps = [k for k in sends if packets.packet_delay(plan.params, 0, plan.draws, 0, k) < 0] \
-            if plan.draws.size else []
+        # A packet is lost where its draw is NaN (packet_delay's rule; a trace is cycled): vectorised,
+        # as an hour at 1 kHz is 3.6 million packets.
+        self.lost_steps = []
+        if plan.draws.size:
+            count = scenario.steps // self.period + 1
+            lost = np.isnan(plan.draws[np.arange(count) % plan.draws.size])
+            self.lost_steps = (np.nonzero(lost)[0] * self.period).tolist()
 
     def at(self, step: int) -> dict[str, int]:
         """Sent and lost by step ``step`` (its own send included)."""
@@ -158,7 +162,6 @@ class FoxgloveScene:
         self.plant = plant
         self.messages = 0
         self._every = scenario.scene_every
-        self._log_every = scenario.log_every
         self._pending: list[str] = []  # events for t = 0, logged with the first sample
         self._transforms = FrameTransformsChannel(TRANSFORMS_TOPIC, context=context)
         self._model_channel = SceneUpdateChannel(MODEL_TOPIC, context=context)
@@ -183,16 +186,15 @@ class FoxgloveScene:
         self._link_radii = {side: geom_radius(model, f"{side}/link2") for side in SIDES}
 
     def write(self, s: Sample) -> None:
-        """Log what this step owes: the derived signals every log_every steps, the scene every scene_every."""
+        """Log what this step owes: the scene and the derived signals every scene_every steps."""
         if self._pending:
             for message in self._pending:
                 self.event(0.0, message)
             self._pending.clear()
-        if s.step % self._log_every == 0:
-            self._derived(s, round(s.t * 1e9))
         if s.step % self._every:
             return
         stamp = round(s.t * 1e9)
+        self._derived(s, stamp)
         if s.t >= self._next_model_t:
             self._model_channel.log(self._model_update, log_time=stamp)
             self._next_model_t += MODEL_PERIOD
@@ -202,7 +204,7 @@ class FoxgloveScene:
         self.messages += 2
 
     def _derived(self, s: Sample, stamp: int) -> None:
-        """/telesurg/tissue and /telesurg/network, at the rate of /telesurg/state."""
+        """/telesurg/tissue and /telesurg/network, at the 3D scene's rate (plots need no more)."""
         force = force_length(s.tissue_force)
         # The SDK's Rust log calls (as mcaplog's): the Python wrapper costs as much again.
         self._tissue.base.log(_dumps({"t": s.t, "force": force, "force_limit": self._force_limit,

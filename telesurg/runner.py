@@ -11,6 +11,7 @@ from __future__ import annotations
 import contextlib
 import json
 import sys
+import threading
 import time
 from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor
@@ -302,6 +303,11 @@ def simulate(
     # while this thread encodes and writes the last one: the log costs a second core, not time.
     overlap = overlap and logging and run.engine == "native" and realtime is None
     pool = ThreadPoolExecutor(1, thread_name_prefix="telesurg-step") if overlap else None
+    # The worker takes the GIL back for a moment at each chunk's end: ask for it to be handed
+    # over within 0.2 ms, not CPython's 5 ms, while this thread is busy writing the log.
+    switch = sys.getswitchinterval()
+    if overlap:
+        sys.setswitchinterval(min(switch, 0.0002))
     pending = None
     started_at = 0
 
@@ -310,7 +316,16 @@ def simulate(
         started_at = run.steps_done
         steps = min(chunk, n - started_at)
         if overlap:
-            pending = pool.submit(run.advance, steps)
+            # Wait until the worker is in mj_step (which releases the GIL): else this thread's
+            # Python, holding the GIL, keeps the chunk from starting until it is done logging.
+            entered = threading.Event()
+
+            def advance() -> None:
+                entered.set()
+                run.advance(steps)
+
+            pending = pool.submit(advance)
+            entered.wait()
         else:
             run.advance(steps)
 
@@ -341,6 +356,7 @@ def simulate(
                     pending.result()
                 if pool is not None:
                     pool.shutdown()
+                    sys.setswitchinterval(switch)
             if run.running:
                 run.final_sample()  # the state at t = duration: logged whatever the rates
                 log(*run.drain(), final=True)

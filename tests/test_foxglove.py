@@ -290,8 +290,9 @@ def test_derived_network_and_tissue_signals_agree_with_the_run(tmp_path):
                 topics=[STATE_TOPIC, NETWORK_TOPIC, TISSUE_TOPIC]):
             by_topic.setdefault(channel.topic, []).append((message.log_time, decoded))
     state, network, tissue = (by_topic[t] for t in (STATE_TOPIC, NETWORK_TOPIC, TISSUE_TOPIC))
-    # at the rate of /telesurg/state, stamped alike (the final sample at t = duration aside)
-    assert [t for t, _ in network] == [t for t, _ in tissue] == [t for t, _ in state[:-1]]
+    # at the 3D scene's rate, stamped as the /telesurg/state samples of those steps
+    every = scenario.scene_every // scenario.log_every
+    assert [t for t, _ in network] == [t for t, _ in tissue] == [t for t, _ in state[:-1:every]]
     summary = result.summary()["network"]
     last = network[-1][1]
     for direction in ("forward", "backward"):
@@ -300,7 +301,7 @@ def test_derived_network_and_tissue_signals_agree_with_the_run(tmp_path):
         assert last[direction]["sent"] == round(last["t"] / 0.001) // 50 + 1  # packets at steps 0, 50, ...
     # the run's own counters at t = duration, where the final sample adds no loss here
     assert summary["forward"]["lost"] - last["forward"]["lost"] <= 1
-    for (_, s), (_, d) in zip(state, tissue):
+    for (_, s), (_, d) in zip(state[::every], tissue):
         assert d["force"] == float(np.hypot(*s["tissue_force"]))
         assert d["force_limit"] == 3.0 and d["above_limit"] == float(d["force"] > 3.0)
     assert {d["above_limit"] for _, d in tissue} == {0.0, 1.0}
