@@ -58,6 +58,7 @@ from foxglove.messages import (
     Vector3,
 )
 
+from telesurg.engine.layout import R_QPOS
 from telesurg.engine.rows import Sample
 from telesurg.force_arrows import (
     FORCE_SCALE,
@@ -176,6 +177,7 @@ class FoxgloveScene:
         self._tissue = _json_channel(TISSUE_TOPIC, TISSUE_SCHEMA_NAME, TISSUE_SCHEMA, context)
         model = plant.model
         self._data = mujoco.MjData(model)
+        self._joint_frames = joint_frames(model)
         self._bodies = [(b, int(model.body_parentid[b]), body_name(model, b),
                          body_name(model, int(model.body_parentid[b]))) for b in range(1, model.nbody)]
         self._model_update = SceneUpdate(entities=list(model_entities(plant)))
@@ -235,6 +237,26 @@ class FoxgloveScene:
                 channel.close()
 
     def _frame_transforms(self, s: Sample, stamp: int) -> FrameTransforms:
+        if self._joint_frames is not None:
+            return self._joint_transforms(s, stamp)
+        return self._kinematic_transforms(s, stamp)
+
+    def _joint_transforms(self, s: Sample, stamp: int) -> FrameTransforms:
+        """Each body in its parent from its own joint alone (see joint_frames): no kinematics needed."""
+        ts = timestamp(stamp)
+        qpos = s.row
+        offset = R_QPOS
+        transforms = []
+        for child_name, parent_name, kind, address, pos, quat, axis in self._joint_frames:
+            q = qpos[offset + address] if kind >= 0 else 0.0
+            position, quaternion = joint_local_pose(kind, q, pos, quat, axis)
+            transforms.append(FrameTransform(
+                timestamp=ts, parent_frame_id=parent_name, child_frame_id=child_name,
+                translation=Vector3(x=position[0], y=position[1], z=position[2]),
+                rotation=Quaternion(x=quaternion[1], y=quaternion[2], z=quaternion[3], w=quaternion[0])))
+        return FrameTransforms(transforms=transforms)
+
+    def _kinematic_transforms(self, s: Sample, stamp: int) -> FrameTransforms:
         data = self._data
         data.qpos[:] = s.qpos
         mujoco.mj_kinematics(self.plant.model, data)
@@ -431,6 +453,44 @@ def rotate(q, v) -> tuple[float, float, float]:
     """v rotated by the unit quaternion q."""
     _, x, y, z = quaternion_multiply(quaternion_multiply(q, (0.0, *v)), conjugate(q))
     return (x, y, z)
+
+
+HINGE, SLIDE, FIXED = 0, 1, -1
+
+
+def joint_frames(model: mujoco.MjModel):
+    """Per body (not world): (name, parent name, joint kind, qpos address, pos, quat, axis), when every
+    body moves in its parent by at most one hinge or slide joint through its origin; else None.
+
+    Then a body's pose in its parent is its offset (body_pos, body_quat) composed with its joint's
+    rotation about, or translation along, the joint axis (MuJoCo's own rule for such a body)."""
+    frames = []
+    for b in range(1, model.nbody):
+        count, first = int(model.body_jntnum[b]), int(model.body_jntadr[b])
+        pos, quat = tuple(model.body_pos[b].tolist()), tuple(model.body_quat[b].tolist())
+        names = (body_name(model, b), body_name(model, int(model.body_parentid[b])))
+        if count == 0:
+            frames.append((*names, FIXED, 0, pos, quat, (0.0, 0.0, 0.0)))
+            continue
+        kind = int(model.jnt_type[first])
+        if count > 1 or kind not in (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE) \
+                or np.any(model.jnt_pos[first] != 0.0):
+            return None
+        frames.append((*names, HINGE if kind == mujoco.mjtJoint.mjJNT_HINGE else SLIDE,
+                       int(model.jnt_qposadr[first]), pos, quat, tuple(model.jnt_axis[first].tolist())))
+    return frames
+
+
+def joint_local_pose(kind: int, q: float, pos, quat, axis):
+    """(position, quaternion w x y z) of a body in its parent after its one joint moved by q."""
+    if kind == HINGE:
+        half = 0.5 * q
+        sh = math.sin(half)
+        return pos, quaternion_multiply(quat, (math.cos(half), axis[0] * sh, axis[1] * sh, axis[2] * sh))
+    if kind == SLIDE:
+        moved = rotate(quat, (axis[0] * q, axis[1] * q, axis[2] * q))
+        return (pos[0] + moved[0], pos[1] + moved[1], pos[2] + moved[2]), quat
+    return pos, quat
 
 
 def local_pose(parent_pos, parent_mat, parent_quat, child_pos, child_quat):

@@ -420,3 +420,28 @@ def test_force_arrows_draw_the_force_on_each_tip_as_the_video_does(beating_run):
         force_arrows.OPERATOR_FORCE_COLOUR, force_arrows.TISSUE_FORCE_COLOUR)
     on_master, on_slave = force_arrows.tip_forces((1.0, 2.0), (3.0, -4.0))
     assert on_master.tolist() == [1.0, 2.0] and on_slave.tolist() == [-3.0, 4.0]
+
+
+def test_transforms_from_joints_equal_mujocos_kinematics(odd_plant):
+    """The scene's fast path (each body's one joint) against mj_kinematics' poses, on random states.
+
+    Both compose unit quaternions in double precision: 1e-12 covers the rounding of a few
+    products; a wrong axis, sign or order would be off by O(1)."""
+    from telesurg.foxglove_scene import joint_frames, joint_local_pose, local_pose
+
+    model = odd_plant.model
+    frames = joint_frames(model)
+    assert frames is not None and len(frames) == model.nbody - 1  # every body has at most one joint
+    data = mujoco.MjData(model)
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        data.qpos[:] = rng.uniform(-3, 3, model.nq)
+        mujoco.mj_kinematics(model, data)
+        for b, (_, _, kind, address, pos, quat, axis) in enumerate(frames, start=1):
+            parent = int(model.body_parentid[b])
+            want_p, want_q = local_pose(data.xpos[parent], data.xmat[parent].tolist(), data.xquat[parent],
+                                        data.xpos[b], data.xquat[b])
+            got_p, got_q = joint_local_pose(kind, data.qpos[address] if kind >= 0 else 0.0, pos, quat, axis)
+            np.testing.assert_allclose(got_p, want_p, rtol=0, atol=1e-12)
+            sign = 1.0 if np.dot(got_q, want_q) >= 0 else -1.0  # q and -q are one rotation
+            np.testing.assert_allclose(got_q, sign * np.asarray(want_q), rtol=0, atol=1e-12)
