@@ -30,11 +30,14 @@ def spec(n: int) -> dict:
 
 
 def sweep_seconds(n: int, jobs: int | None) -> tuple[float, float]:
+    """Wall time from the spec to the table (expansion and validation included), aggregate real-time factor."""
+    start = time.perf_counter()
     sweep = load_sweep(data=spec(n))
     with tempfile.TemporaryDirectory() as out:
         outcome = run_sweep(sweep, f"{out}/s", jobs=jobs, progress=False)
+    wall = time.perf_counter() - start
     assert outcome.ran == n and outcome.failed == 0, outcome
-    return outcome.wall_seconds, outcome.real_time_factor
+    return wall, n * 20.0 / wall
 
 
 def per_run_overhead() -> None:
@@ -78,7 +81,7 @@ def main() -> None:
     print(f"sweep of {args.ratio_runs} paper runs x 20 s, medians of {args.trials} interleaved trials:")
     print(f"  --jobs 1: {one:.2f} s, --jobs 2: {two:.2f} s: {one / two:.2f}x   (target >= 1.8x)")
     wall, factor = sweep_seconds(args.runs, None)
-    print(f"sweep of {args.runs} paper runs x 20 s (summaries only), every core: {wall:.1f} s, "
+    print(f"sweep of {args.runs} paper runs x 20 s (summaries only), every core, spec to table: {wall:.1f} s, "
           f"{factor:,.0f}x real time in aggregate   (target >= 600x, i.e. <= {args.runs * 20 / 600:.0f} s)")
     per_run_overhead()
 
