@@ -28,7 +28,6 @@ tissue's push back, on the slave tip (blue), FORCE_SCALE metres per newton.
 
 from __future__ import annotations
 
-import bisect
 import math
 from collections.abc import Iterator
 
@@ -145,15 +144,16 @@ class PacketCounts:
         self.period = int(plan.params[packets.PERIOD])
         # A packet is lost where its draw is NaN (packet_delay's rule; a trace is cycled): vectorised,
         # as an hour at 1 kHz is 3.6 million packets.
-        self.lost_steps = []
+        self.lost_steps = np.zeros(0, dtype=np.int64)
         if plan.draws.size:
             count = scenario.steps // self.period + 1
             lost = np.isnan(plan.draws[np.arange(count) % plan.draws.size])
-            self.lost_steps = (np.nonzero(lost)[0] * self.period).tolist()
+            self.lost_steps = np.nonzero(lost)[0].astype(np.int64) * self.period
 
     def at(self, step: int) -> dict[str, int]:
         """Sent and lost by step ``step`` (its own send included)."""
-        return {"sent": step // self.period + 1, "lost": bisect.bisect_right(self.lost_steps, step)}
+        return {"sent": step // self.period + 1,
+                "lost": int(np.searchsorted(self.lost_steps, step, side="right"))}
 
 
 class FoxgloveScene:

@@ -12,6 +12,7 @@ callback serves any number of MjData stepping on native threads
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import hashlib
 import os
 import time
@@ -141,43 +142,52 @@ def compile_into(target: Path) -> None:
 
 
 class Memory:
-    """Builds the userdata image block by block."""
+    """Builds the userdata image block by block, as float64 arrays (a channel's per-packet draws can
+    be millions of doubles: never Python floats)."""
 
     def __init__(self) -> None:
-        self.values: list[float] = [0.0] * L.HEADER
+        self.blocks: list[np.ndarray] = [np.zeros(L.HEADER)]
+        self.size = L.HEADER
 
     def block(self, values) -> int:
-        at = len(self.values)
-        self.values.extend(float(v) for v in values)
+        at = self.size
+        array = np.asarray(values, dtype=np.float64).ravel()
+        self.blocks.append(array)
+        self.size += array.size
         return at
 
     def reserve(self, n: int) -> int:
-        at = len(self.values)
-        self.values.extend([0.0] * n)
-        return at
+        return self.block(np.zeros(n))
+
+    def image(self, size: int) -> np.ndarray:
+        """Every block in one array of ``size`` doubles (zero-padded)."""
+        out = np.zeros(max(size, self.size))
+        np.concatenate(self.blocks, out=out[:self.size])
+        return out
 
 
-def _layout(scenario, packs: Packs, row_capacity: int, event_capacity: int, nq: int) -> tuple[list[float], dict]:
-    """The userdata image (model ids left to :meth:`NativeRun.prepare`) and the block offsets."""
+def _layout(scenario, packs: Packs, row_capacity: int, event_capacity: int, nq: int, quantum: int = 1
+            ) -> tuple[np.ndarray, dict]:
+    """The userdata image (model ids left to :meth:`NativeRun._fill_ids`) and the block offsets.
+
+    The image's length is rounded up to a multiple of ``quantum``.
+    """
+    from telesurg.network import channel
+
     mem = Memory()
-    h = mem.values
     at = {}
     forward, backward = packs.forward, packs.backward
     at["p_master"] = mem.block(packs.master.params)
     at["p_slave"] = mem.block(packs.slave.params)
-    p_forward = list(forward.params)
-    p_backward = list(backward.params)
+    p_forward, p_backward = list(forward.params), list(backward.params)
     at["p_forward"] = mem.reserve(len(p_forward))
     at["p_backward"] = mem.reserve(len(p_backward))
     at["p_tissue"] = mem.block(packs.tissue.params)
     at["p_motion"] = mem.block(packs.motion)
     at["p_operator"] = mem.block(packs.operator.params)
-    from telesurg.network import channel
     p_forward[channel.DRAWS] = float(mem.block(forward.draws))
     p_backward[channel.DRAWS] = float(mem.block(backward.draws))
-    h[at["p_forward"]:at["p_forward"] + len(p_forward)] = p_forward
-    h[at["p_backward"]:at["p_backward"] + len(p_backward)] = p_backward
-    state = len(h)
+    state = mem.size
     at["s_master"] = mem.block(packs.master.state)
     at["s_slave"] = mem.block(packs.slave.state)
     at["s_forward"] = mem.block(forward.state)
@@ -185,14 +195,18 @@ def _layout(scenario, packs: Packs, row_capacity: int, event_capacity: int, nq: 
     at["s_tissue"] = mem.block(packs.tissue.state)
     at["s_operator"] = mem.block(packs.operator.state)
     at["accumulators"] = mem.block(packs.accumulators)
-    size = len(h) - state
-    image = mem.block(h[state:state + size])
+    size = mem.size - state
+    image = mem.reserve(size)
     width = L.row_width(nq)
     rows = mem.reserve(row_capacity * width)
     events = mem.reserve(event_capacity * L.EVENT_WIDTH)
+    h = mem.image(-(-mem.size // quantum) * quantum)
+    h[at["p_forward"]:at["p_forward"] + len(p_forward)] = p_forward
+    h[at["p_backward"]:at["p_backward"] + len(p_backward)] = p_backward
+    h[image:image + size] = h[state:state + size]
     sim = scenario.simulation
     header = {
-        L.H_MAGIC: L.MAGIC, L.H_SIZE: len(h), L.H_CALLS_PER_STEP: 4.0 if sim.integrator == "rk4" else 1.0,
+        L.H_MAGIC: L.MAGIC, L.H_SIZE: h.size, L.H_CALLS_PER_STEP: 4.0 if sim.integrator == "rk4" else 1.0,
         L.H_LAST_STEP: scenario.steps, L.H_DT: sim.timestep, L.H_LOG_EVERY: scenario.log_every,
         L.H_SAMPLE_EVERY: scenario.sample_every, L.H_ROW_CAP: row_capacity, L.H_ROWS: rows,
         L.H_ROW_WIDTH: width, L.H_EVENT_CAP: event_capacity, L.H_EVENTS: events, L.H_LAW: packs.law_code,
@@ -226,9 +240,9 @@ class NativeRun:
         self.scenario = scenario
         self.packs = pack(scenario)
         nq = 5  # both arms' two hinges and the tissue's slide (models/scene.xml), checked below
-        image, self.blocks = _layout(scenario, self.packs, row_capacity, event_capacity, nq)
         # Rounded up, so scenarios that differ only in sizes (delays, say) share one compiled model.
-        size = -(-len(image) // USERDATA_QUANTUM) * USERDATA_QUANTUM
+        image, self.blocks = _layout(scenario, self.packs, row_capacity, event_capacity, nq, USERDATA_QUANTUM)
+        size = image.size
         if plant is None or plant.model.nuserdata != size:
             plant = plant_for(scenario, size)
         self.plant = plant
@@ -237,15 +251,19 @@ class NativeRun:
             raise RuntimeError(f"the native engine expects nq = nv = {nq}, the model has {model.nq}, {model.nv}")
         self.model = model
         self.data = initial_data(self.plant)
-        self.image = image + [0.0] * (size - len(image))
-        self.image[L.H_SIZE] = float(size)
+        self.image = image
         self._fill_ids()
         verify(model, self.data)
         self.U = self.data.userdata
         self.U[:] = self.image
+        # The draws live in userdata now: the packs keep none (an hour of a random channel is 58 MB).
+        self.packs = dataclasses.replace(self.packs, **{d: dataclasses.replace(getattr(self.packs, d),
+                                                                               draws=np.zeros(0))
+                                                        for d in ("forward", "backward")})
         self.width = int(self.image[L.H_ROW_WIDTH])
         self.rows_at = int(self.image[L.H_ROWS])
         self.events_at = int(self.image[L.H_EVENTS])
+        del self.image  # from now on the userdata is the run's memory
 
     def _fill_ids(self) -> None:
         p, h = self.plant, self.image
