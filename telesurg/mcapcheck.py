@@ -281,17 +281,15 @@ def verdict(report: LogReport) -> str:
 
 
 def _preset_refills(data: dict, overrides: list[str]) -> dict:
-    """A logged scenario sets every key, so a preset set on top of it would fill nothing: drop the
-    keys presets fill (those not overridden too), so the new preset fills them as in a fresh file."""
-    from telesurg.network.config import PRESETS
+    """A logged scenario sets every key: a preset set on top of it fills its keys again."""
+    from telesurg.network.config import refill_preset
     from telesurg.scenario import parse_override
 
     paths = [parse_override(text)[0] for text in overrides]
     if ["channel", "preset"] not in paths or not isinstance(data.get("channel"), dict):
         return data
     given = {p[1] for p in paths if len(p) == 2 and p[0] == "channel"}
-    filled = {key for preset in PRESETS.values() for key in preset} - given
-    return {**data, "channel": {k: v for k, v in data["channel"].items() if k not in filled}}
+    return {**data, "channel": refill_preset(data["channel"], given)}
 
 
 def logged_scenario(run: str | Path, overrides: list[str] = ()) -> Scenario:

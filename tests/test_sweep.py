@@ -251,3 +251,15 @@ def test_a_sweep_on_a_local_ray_instance_equals_the_local_sweep(tmp_path):
     remote = {r["run"]: {k: v for k, v in r.items() if k not in strip}
               for r in pq.read_table(tmp_path / "ray" / "results.parquet").to_pylist()}
     assert local == remote
+
+
+def test_a_preset_axis_over_a_base_that_writes_every_key_sets_that_network():
+    """The named `paper` writes every key out; a preset on an axis still fills its network's keys
+    (those [set] gives stay)."""
+    sweep = load_sweep(data={**SHORT, "base": "paper", "grid": {"channel": {"preset": ["none", "satellite"]}}})
+    none, satellite = (r.scenario.channel for r in sweep.runs)
+    assert none.forward_delay == 0.1 and (satellite.forward_delay, satellite.jitter) == (0.3, "normal")
+    kept = load_sweep(data={"base": "paper", "set": {"simulation": {"duration": 0.5},
+                                                     "channel": {"forward_delay": 0.2}},
+                            "grid": {"channel": {"preset": ["satellite"]}}}).runs[0].scenario.channel
+    assert (kept.forward_delay, kept.backward_delay) == (0.2, 0.3)

@@ -93,6 +93,21 @@ def apply_preset(table: dict[str, Any]) -> dict[str, Any]:
     return {**PRESETS[name], **table}
 
 
+def preset_keys() -> set[str]:
+    """Every key a preset fills."""
+    return {key for preset in PRESETS.values() for key in preset}
+
+
+def refill_preset(table: dict[str, Any], given: set[str]) -> dict[str, Any]:
+    """The [channel] table without the keys a preset fills, except those in ``given``.
+
+    For a preset set on top of a complete scenario (a log's, a sweep's base that writes every key):
+    there it would fill nothing; after this it fills what was not given alongside it.
+    """
+    drop = preset_keys() - given
+    return {k: v for k, v in table.items() if k not in drop}
+
+
 def read_trace(key: str, path: Path) -> tuple[float, ...]:
     """One-way delays (ms) from a trace file, NaN for a lost packet; ConfigError naming the line."""
     try:

@@ -39,6 +39,7 @@ from typing import Any, Literal
 import numpy as np
 
 from telesurg.config import ConfigError, shown
+from telesurg.network.config import refill_preset
 from telesurg.provenance import scenario_hash
 from telesurg.scenario import Scenario, read_scenario_file, scenario_from_dict, with_overrides
 
@@ -232,6 +233,8 @@ def load_sweep(path: str | Path | None = None, data: Mapping[str, Any] | None = 
         scenario_from_dict(base_data)
     except ConfigError as exc:
         raise SweepError(f"base {shown(base)} with [set]: {exc}") from None
+    set_channel = data.get("set", {}).get("channel", {})
+    kept = set(set_channel) if isinstance(set_channel, Mapping) else set()  # channel keys [set] gave
     runs = []
     grid_points = itertools.product(*(a.values for a in grid)) if grid else [()]
     for point in grid_points:
@@ -247,7 +250,7 @@ def load_sweep(path: str | Path | None = None, data: Mapping[str, Any] | None = 
                     assigned[axis.name] = (f"random {axis.name}", axis.values[r])
                 if repeats > 1:
                     assigned["channel.seed"] = ("repeats", seed)
-                runs.append(_expand(base_data, values, assigned, seed if repeats > 1 else None))
+                runs.append(_expand(base_data, values, assigned, seed if repeats > 1 else None, kept))
     return Sweep(Path(path) if path else None, base, logs, repeats, tuple(grid + random_axes), tuple(runs))
 
 
@@ -263,8 +266,12 @@ def _toml(value: Any) -> str:
 
 
 def _expand(base: dict[str, Any], values: dict[str, Any], assigned: dict[str, tuple[str, Any]],
-            seed: int | None) -> Run:
+            seed: int | None, kept: set[str] = frozenset()) -> Run:
     data = json.loads(json.dumps(base))
+    if "channel.preset" in assigned and isinstance(data.get("channel"), dict):
+        # An axis naming a network means that network, whatever delays the base writes out.
+        given = {k.partition(".")[2] for k in assigned if k.startswith("channel.")}
+        data["channel"] = refill_preset(data["channel"], given | kept)
     for key, (axis, value) in assigned.items():
         parts = key.split(".")
         if len(parts) < 2 or not all(parts):
