@@ -37,3 +37,22 @@ def one_line(stderr: str, *words: str, limit: int = 1100) -> str:
     for word in words:
         assert word in lines[0], (word, lines[0])
     return lines[0]
+
+
+def read_line(proc: subprocess.Popen, prefix: str, timeout: float) -> tuple[str, float]:
+    """(the first stdout line of proc starting with prefix, when it came), within timeout seconds."""
+    import selectors
+    import time
+
+    deadline = time.monotonic() + timeout
+    selector = selectors.DefaultSelector()
+    selector.register(proc.stdout, selectors.EVENT_READ)
+    while (left := deadline - time.monotonic()) > 0:
+        if selector.select(left):
+            line = proc.stdout.readline()
+            if not line:
+                break
+            if line.startswith(prefix):
+                return line.strip(), time.monotonic()
+    proc.kill()
+    raise AssertionError(f"no line starting with {prefix!r} within {timeout} s: {proc.stderr.read()}")

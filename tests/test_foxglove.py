@@ -12,6 +12,7 @@ from collections import Counter
 import mujoco
 import numpy as np
 import pytest
+from _cli import read_line
 from mcap.decoder import DecoderFactory as McapDecoderFactory
 from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory as ProtobufDecoderFactory
@@ -156,22 +157,6 @@ def test_scene_is_built_from_the_compiled_model(odd_arms, tmp_path):
     assert {0.45, 0.6, 0.55, 0.35} <= link_lengths  # the odd arms' l1, l2, not the paper's 0.5
 
 
-def _read_line(proc, prefix, timeout):
-    """The first stdout line of proc starting with prefix, within timeout seconds."""
-    import selectors
-
-    deadline = time.monotonic() + timeout
-    selector = selectors.DefaultSelector()
-    selector.register(proc.stdout, selectors.EVENT_READ)
-    while (left := deadline - time.monotonic()) > 0:
-        if selector.select(left):
-            line = proc.stdout.readline()
-            if not line:
-                break
-            if line.startswith(prefix):
-                return line.strip(), time.monotonic()
-    proc.kill()
-    raise AssertionError(f"no line starting with {prefix!r} within {timeout} s: {proc.stderr.read()}")
 
 
 def test_live_view_streams_the_run_over_websocket_on_loopback(tmp_path):
@@ -182,7 +167,7 @@ def test_live_view_streams_the_run_over_websocket_on_loopback(tmp_path):
                              "--realtime", "2", "--set", "simulation.duration=60", "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        line, _ = _read_line(proc, "live view: ", timeout=30)
+        line, _ = read_line(proc, "live view: ", timeout=30)
         url = line.split()[2]
         assert url.startswith("ws://127.0.0.1:")
         with connect(url, subprotocols=["foxglove.sdk.v1"], open_timeout=10, close_timeout=2) as ws:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import selectors
 import struct
 import subprocess
 import sys
@@ -14,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import orjson
 import pytest
-from _cli import cli, one_line
+from _cli import cli, one_line, read_line
 from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory as ProtobufDecoderFactory
 
@@ -190,19 +189,6 @@ def test_a_logged_session_replays_on_the_python_engine_only(tmp_path):
 
 # -- a real WebSocket client -----------------------------------------------------------------------
 
-def _read_line(proc, prefix: str, timeout: float) -> str:
-    deadline = time.monotonic() + timeout
-    selector = selectors.DefaultSelector()
-    selector.register(proc.stdout, selectors.EVENT_READ)
-    while (left := deadline - time.monotonic()) > 0:
-        if selector.select(left):
-            line = proc.stdout.readline()
-            if not line:
-                break
-            if line.startswith(prefix):
-                return line.strip()
-    proc.kill()
-    raise AssertionError(f"no line starting with {prefix!r} within {timeout} s: {proc.stderr.read()}")
 
 
 def _listening_addresses(port: int) -> set[str]:
@@ -272,8 +258,8 @@ def test_a_person_drives_the_master_over_websocket_and_the_replay_matches_byte_f
                              "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        url = _read_line(proc, "live view: ", timeout=60).split()[2]
-        notice = _read_line(proc, "operator: ", timeout=10)
+        url = read_line(proc, "live view: ", timeout=60)[0].split()[2]
+        notice = read_line(proc, "operator: ", timeout=10)[0]
         assert "python engine" in notice and COMMAND_TOPIC in notice
         port = int(url.rsplit(":", 1)[1])
         assert url.startswith("ws://127.0.0.1:")
@@ -347,7 +333,7 @@ def test_host_binds_where_asked_and_says_when_that_is_not_loopback(tmp_path):
                              "--realtime", "4", "--set", "simulation.duration=8", "--out", str(tmp_path / "r")],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        line = _read_line(proc, "live view: ", timeout=60)
+        line = read_line(proc, "live view: ", timeout=60)[0]
         assert line.split()[2].startswith("ws://0.0.0.0:") and "not loopback" in line
         port = int(line.split()[2].rsplit(":", 1)[1])
         assert _listening_addresses(port) in (set(), {"00000000"})
