@@ -65,8 +65,8 @@ def check_mcap(path: Path) -> str:
                                               capture_output=True).returncode == 0:
         recovered.unlink()
         return "recovered"
-    if "no whole message" in fix.stderr or "nothing to recover" in fix.stderr:
-        return "empty (header only)"
+    if "nothing to recover" in fix.stderr:  # check says so: not silent
+        return "unfinished before its first whole record (check: nothing to recover)"
     return f"CORRUPT ({status.stdout.strip().splitlines()[-1] if status.stdout.strip() else status.stderr.strip()})"
 
 

@@ -407,8 +407,8 @@ def _check(args: argparse.Namespace) -> int:
             report = inspect_log(path)
             print(format_report(report), flush=True)
             if out is not None:
-                if not report.messages:
-                    return _fail(f"nothing to recover: {path} holds no whole message", 1)
+                if not report.messages and not report.metadata:
+                    return _fail(f"nothing to recover: {path} holds no whole message or metadata", 1)
                 copy = recover_log(path, out)
                 print(f"recovered {copy.messages:,} messages into {out} "
                       f"(complete: {str(copy.complete).lower()})")

@@ -185,7 +185,7 @@ def test_recover_refuses_what_it_cannot_do(tmp_path):
                    capture_output=True, timeout=120)
     log = out / "run.mcap"
     empty = tmp_path / "empty.mcap"
-    empty.write_bytes(log.read_bytes()[:3000])  # header and metadata, no whole message
+    empty.write_bytes(_prefix(log, "Metadata"))  # the header alone
     for args, status, message in (
         ([str(empty), "--recover", str(tmp_path / "r.mcap")], 1, "nothing to recover"),
         ([str(log), "--recover", str(tmp_path)], 2, "--recover"),
@@ -196,3 +196,38 @@ def test_recover_refuses_what_it_cannot_do(tmp_path):
         assert proc.returncode == status, proc.stderr
         assert message in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "r.mcap").exists()
+
+
+def test_a_log_killed_before_its_first_sample_recovers_its_scenario(tmp_path):
+    """Header, metadata and model are flushed first: a copy of them is a complete log --from re-runs."""
+    import subprocess
+    import sys
+
+    from telesurg.mcapcheck import inspect_log
+
+    out = tmp_path / "run"
+    subprocess.run([sys.executable, "-m", "telesurg", "run", "--set", "simulation.duration=0.5", "--out",
+                    str(out), "--no-scene"], check=True, capture_output=True, timeout=120)
+    early = tmp_path / "early.mcap"
+    early.write_bytes(_prefix(out / "run.mcap", "Chunk"))
+    proc = subprocess.run([sys.executable, "-m", "telesurg", "check", str(early), "--recover",
+                           str(tmp_path / "r.mcap")], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    assert "recovered 0 messages" in proc.stdout and inspect_log(tmp_path / "r.mcap").complete
+    rerun = subprocess.run([sys.executable, "-m", "telesurg", "run", "--from", str(tmp_path / "r.mcap"), "--out",
+                            str(tmp_path / "again"), "--no-scene"], capture_output=True, text=True, timeout=120)
+    assert rerun.returncode == 0, rerun.stderr
+
+
+def _prefix(path, record_type: str) -> bytes:
+    """The file's bytes before its first record of this type (e.g. "Chunk": header, metadata, model)."""
+    from mcap.stream_reader import StreamReader
+
+    data = path.read_bytes()
+    with open(path, "rb") as f:
+        end = 0
+        for record in StreamReader(f, skip_magic=False, emit_chunks=True).records:
+            if type(record).__name__ == record_type:
+                return data[:end]
+            end = f.tell()
+    raise AssertionError(f"{path} has no {record_type} record")

@@ -69,3 +69,15 @@ def test_tissue_starts_under_the_slave_tip(paper):
     plant = build_plant(paper)
     data = initial_data(plant)
     np.testing.assert_allclose(data.xpos[plant.tissue_body], data.site_xpos[plant.slave.tip_site], atol=1e-12)
+
+
+def test_every_package_folder_is_installed():
+    """setuptools installs only the packages pyproject lists: a folder left out works in a checkout
+    and fails after `pip install .`."""
+    import tomllib
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent
+    listed = set(tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    folders = {".".join(p.parent.relative_to(root).parts) for p in (root / "telesurg").rglob("__init__.py")}
+    assert folders <= listed, folders - listed
