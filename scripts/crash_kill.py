@@ -93,12 +93,16 @@ def audit(kind: str, out: Path, spec: Path) -> Counter:
         tally["absent"] += 1
         return tally
     for path in sorted(out.rglob("*")):
+        if path.name.endswith(".partial"):
+            tally["a .partial left (never under its final name)"] += 1
         if path.is_dir() or path.name.endswith(".partial"):
             continue
         if path.suffix == ".mcap":
             tally[f"run.mcap {check_mcap(path)}"] += 1
         elif path.suffix in WHOLE:
             tally["whole" if whole(path) else f"CORRUPT {path.relative_to(out)}"] += 1
+    if not any(k for k in tally if not k.startswith("a .partial")):
+        tally["nothing under a final name"] += 1
     if kind == "sweep" and (out / "sweep.json").is_file():
         resumed = subprocess.run([*TELESURG, "sweep", str(spec), "--out", str(out), "--no-report",
                                   "--no-progress"], capture_output=True, text=True)
