@@ -131,7 +131,9 @@ def coerce(key: str, value: Any, hint: Any, meta: Mapping[str, Any], default: An
     origin = get_origin(hint)
     if origin is Literal:
         allowed = get_args(hint)
-        if value not in allowed:
+        if isinstance(value, bool) and str(value).lower() in allowed:
+            value = str(value).lower()  # `--set ...gravity=true` parses as TOML's true: the word meant
+        if isinstance(value, bool) or value not in allowed:
             raise ConfigError(f"{key} = {shown(value)}: allowed values are {', '.join(map(repr, allowed))}")
         return value
     if hint is float:

@@ -81,8 +81,8 @@ class SimulationConfig:
 class ControllerConfig:
     law: str = spec("adaptive", check=_component_name(LAWS), doc="control law (MODELS.md 1)")
     lambda_: float = spec(10.0, "1/s", gt=0.0, doc="adaptive: lambda in r = q' + lambda q")
-    coupling_gain: float = spec(3.0, "N m s/rad", ge=0.0, doc="adaptive: K")
-    adaptation_gain: float = spec(0.1, "", ge=0.0, doc="adaptive: Gamma = value * I")
+    coupling_gain: float = spec(3.0, "N m s/rad", gt=0.0, doc="adaptive: K")
+    adaptation_gain: float = spec(0.1, "", gt=0.0, doc="adaptive: Gamma = value * I")
     leakage: float = spec(0.0, "1/s", ge=0.0, le=1e6, doc="adaptive: sigma-modification (0: the paper)")
     theta_hat0: tuple[float, float, float] = spec(
         (0.4, 0.8, 1.0), "kg m^2", length=3, doc="initial estimate of theta (also gravity = \"estimate\")")

@@ -66,6 +66,9 @@ BAD = [
     (["controller.theta_hat0=[1, 2]"], "controller.theta_hat0 = [1, 2]: expected a list of 3"),
     (["slave.m1=-1"], "slave.m1 = -1: must be a finite number > 0 and <= 10000 kg"),
     (["operator.intent_direction=[1, inf]"], "operator.intent_direction"),
+    (["controller.coupling_gain=0"], "controller.coupling_gain = 0: must be a finite number > 0"),
+    (["controller.adaptation_gain=0"], "controller.adaptation_gain = 0: must be a finite number > 0"),
+    (["controller.pd.gravity=false"], "controller.pd.gravity = False: allowed values are 'estimate', 'true'"),
     (["justtext"], "expected section.key=value"),
     (["channel=3"], "expected section.key=value"),
 ]
@@ -133,3 +136,10 @@ def test_readme_documents_every_key_as_the_code_defines_it():
 
     readme = Path(__file__).resolve().parent.parent / "README.md"
     assert reference_table() in readme.read_text()
+
+
+def test_an_unquoted_true_for_a_word_key_means_the_word():
+    """`--set controller.pd.gravity=true` parses as TOML's boolean; the key's allowed word "true" is meant."""
+    scenario = load_scenario(None, ['controller.law="pd"', "controller.pd.gravity=true"])
+    assert scenario.controller.pd.gravity == "true"
+    assert load_scenario(None, ['controller.law="pd"', 'controller.pd.gravity="true"']) == scenario
