@@ -189,7 +189,7 @@ def _tissue_force(log: StateLog, title: str):
     above = float(np.sum(force[:-1] > limit)) / s.simulation.log_rate  # the samples' share of the run
     ax.set_ylabel("tissue force (N)")
     ax.set_title(f"{title}: peak {force.max():.3g} N, about {above:.3g} s above the limit", fontsize=9)
-    ax.legend(loc="upper right")
+    ax.legend(loc="best")
     if contact:
         depth = log["penetration"] * 1e3
         bx = axes[1, 0]
@@ -198,7 +198,7 @@ def _tissue_force(log: StateLog, title: str):
                         label="in contact")
         bx.axhline(0.0, color="0.4", linewidth=0.8)
         bx.set_ylabel("penetration (mm)")
-        bx.legend(loc="upper right")
+        bx.legend(loc="best")
     axes[-1, 0].set_xlabel("time (s)")
     return fig
 
