@@ -252,6 +252,18 @@ def test_overriding_a_trace_reads_the_new_file(tmp_path, monkeypatch):
     assert again.channel.forward_trace_ms == (9.0,)
 
 
+def test_a_trace_named_by_set_is_relative_to_the_working_directory(tmp_path, monkeypatch):
+    """A path in the file is the file's; a path typed on the command line is the shell's, like any CLI path."""
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "t.txt").write_text("3\n")
+    (tmp_path / "t.txt").write_text("7\n")
+    (tmp_path / "sub" / "s.toml").write_text('[channel]\nforward_trace = "t.txt"\n')
+    monkeypatch.chdir(tmp_path)
+    assert load_scenario(tmp_path / "sub" / "s.toml").channel.forward_trace_ms == (3.0,)
+    given = load_scenario(tmp_path / "sub" / "s.toml", ['channel.forward_trace="t.txt"'])
+    assert given.channel.forward_trace_ms == (7.0,)
+
+
 # -- presets ------------------------------------------------------------------------------------
 
 #: MODELS.md's table, typed in from the spec: (base s, normal jitter sd s, loss keys)

@@ -66,7 +66,7 @@ class ChannelConfig:
     ge_loss_bad: float = _probability("ge_loss_bad", "gilbert_elliott: loss probability in Bad", 1.0)
     playout_delay: float = spec(0.0, "s", ge=0.0, le=1e4, doc="T_p: jitter buffer, hold only samples >= T_p old")
     forward_trace: str = spec("", doc="file of one-way delays in ms, one per packet, 'lost' or empty = lost; "
-                                      "relative to the scenario file")
+                                      "relative to the scenario file (by --set: to the working directory)")
     backward_trace: str = spec("", doc="as forward_trace, slave to master")
     forward_trace_ms: tuple[float, ...] = spec((), "ms", ge=0.0, le=1e7, nan_ok=True,
                                                doc="the forward trace's delays, embedded at load (nan: lost)")
