@@ -304,8 +304,22 @@ def _check_channel(s: Scenario) -> None:
                     "\"wave\" needs at least one timestep each way (a zero delay is an algebraic loop)")
 
 
+#: The most Grunwald-Letnikov taps a fractional tissue may use: 24 MB of history, 2e6 products a step.
+MAX_FRACTIONAL_TAPS = 1_000_000
+
+
 def _check_motion_and_intent(s: Scenario) -> None:
     t = s.tissue
+    if t.model == "fractional":
+        from telesurg.tissue.fractional import taps
+
+        memory, n = t.fractional.memory, taps(t.fractional, s.simulation.timestep)
+        if n < 1:
+            raise ScenarioError(f"tissue.fractional.memory = {memory!r}: must be at least half a timestep "
+                                f"({s.simulation.timestep!r} s), else the window L = round(memory/dt) is empty")
+        if n > MAX_FRACTIONAL_TAPS:
+            raise ScenarioError(f"tissue.fractional.memory = {memory!r}: L = round(memory/dt) = {n} taps; at most "
+                                f"{MAX_FRACTIONAL_TAPS} are allowed (a shorter memory or a longer timestep)")
     for series in ("cardiac", "respiration"):
         phases, harmonics = getattr(t, f"{series}_phases"), getattr(t, f"{series}_harmonics")
         if phases and len(phases) != len(harmonics):

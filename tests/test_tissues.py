@@ -179,6 +179,22 @@ def test_fractional_memory_sets_the_taps():
     assert int(p[4 + 3]) == round(0.0105 / 0.001) == 10  # L = round(memory/dt)
 
 
+def test_fractional_taps_round_half_to_even():
+    """memory/dt = 0.0125/0.001 = 12.5 in floating point: L = 12, Python's round, the spec's rounding elsewhere."""
+    assert 0.0125 / 0.001 == 12.5
+    s = load_scenario(None, ['tissue.model="fractional"', "tissue.fractional.memory=0.0125"])
+    assert int(pack(s).tissue.params[4 + 3]) == 12
+
+
+@pytest.mark.parametrize("memory,timestep,message", [(0.0004, 0.001, "must be at least half a timestep"),
+                                                      (20.0, 1e-5, "2000000 taps; at most 1000000")])
+def test_a_fractional_window_that_is_empty_or_huge_is_refused(memory, timestep, message):
+    """L = 0 would silently drop the fractional term; 2e6 taps would cost 4e6 products a step."""
+    with pytest.raises(ScenarioError, match=message):
+        load_scenario(None, ['tissue.model="fractional"', f"tissue.fractional.memory={memory!r}",
+                             f"simulation.timestep={timestep!r}", "simulation.duration=0.01"])
+
+
 # -- unilateral contact: clamping and what happens out of contact --------------------------------
 
 def unilateral(model, *overrides):
@@ -511,14 +527,6 @@ def test_summary_says_when_kelvin_boltzmann_is_not_passive(tmp_path, damping, pa
     """passive: alpha >= beta gamma (beta 100.76, gamma 0.06: the limit is 6.0456)."""
     _, _, summary = tissue_log(tmp_path, "kelvin_boltzmann", f"tissue.damping={damping}", duration=0.01)
     assert summary["tissue"]["passive"] is passive
-
-
-def test_fractional_memory_under_half_a_step_has_no_taps():
-    """L = round(memory/dt) = 0: the sum over j < L is empty, so F = k delta + a (no derivative)."""
-    model, _ = driven('tissue.model="fractional"', "tissue.fractional.memory=0.0004", "tissue.active_amplitude=0")
-    model.force(0.0, (0.0, 0.0), (0.0, 0.0))
-    for k, x in enumerate((0.001, 0.003, 0.002), start=1):
-        assert model.force(k * 0.001, (x, 0.0), (0.0, 0.0))[0] == pytest.approx(100.76 * x, rel=1e-15)
 
 
 def test_tissue_defaults_are_the_spec_table():

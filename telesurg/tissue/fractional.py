@@ -37,7 +37,7 @@ STIFFNESS, COEFFICIENT, SCALE, TAPS, WEIGHTS = 0, 1, 2, 3, 4
 
 
 def taps(config: Config, dt: float) -> int:
-    """L = round(memory/dt); a memory under half a step gives L = 0, an empty sum: D^nu = 0."""
+    """L = round(memory/dt), half to even as Python rounds (MODELS.md 3); the scenario refuses L < 1."""
     return round(config.memory / dt)
 
 
