@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
+from _cli import cli, one_line
 
 from telesurg.provenance import scenario_hash
 from telesurg.runner import simulate
@@ -251,6 +252,17 @@ def test_a_sweep_on_a_local_ray_instance_equals_the_local_sweep(tmp_path):
     remote = {r["run"]: {k: v for k, v in r.items() if k not in strip}
               for r in pq.read_table(tmp_path / "ray" / "results.parquet").to_pylist()}
     assert local == remote
+
+
+@pytest.mark.parametrize("address,message", [("127.0.0.1:1", "no Ray cluster answers at 127.0.0.1:1"),
+                                             ("nowhere", "expected HOST:PORT or ray://HOST:PORT")])
+def test_a_ray_address_where_nothing_answers_is_refused_before_anything_is_written(tmp_path, address, message):
+    """ray.init retries an address that does not answer for minutes: the sweep probes it first."""
+    pytest.importorskip("ray")
+    status, _, err = cli("sweep", "tissue-stiffness", "--ray", address, "--out", tmp_path / "out")
+    assert status == 2
+    one_line(err, message)
+    assert not (tmp_path / "out").exists()
 
 
 def test_a_preset_axis_over_a_base_that_writes_every_key_sets_that_network():

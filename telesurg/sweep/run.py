@@ -10,8 +10,10 @@ the sweep is through (runs are deterministic, so the re-run is the run).
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import os
+import socket
 import sys
 import time
 from collections.abc import Callable
@@ -19,6 +21,7 @@ from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, Thr
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from telesurg.config import shown
 from telesurg.outputs import check_output_dir, make_output_dir, write_text_atomic
 from telesurg.scenario import scenario_from_dict
 from telesurg.sweep.spec import Run, Sweep, SweepError
@@ -136,11 +139,31 @@ def _collect(futures: dict[Future, Run], done, pool) -> None:
         raise
 
 
-def _run_ray(todo: list[Run], logs: list[Path | None], address: str | None, done) -> None:
+def check_ray(address: str | None, timeout: float = 5.0) -> None:
+    """Refuse a Ray that cannot run the sweep, before anything is written: Ray not installed, or no
+    cluster answering at ``address`` (``host:port`` or ``ray://host:port``; ``auto`` is Ray's to find).
+    ray.init itself retries an address that does not answer for minutes."""
+    if importlib.util.find_spec("ray") is None:
+        raise SweepError("--ray needs Ray: pip install \".[ray]\" in a clone, or \"telesurg[ray]\"")
+    if not address or address == "auto":
+        return
+    where = address.removeprefix("ray://")
+    host, _, port = where.rpartition(":")
+    if not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise SweepError(f"--ray {shown(address)}: expected HOST:PORT or ray://HOST:PORT (no address: a local "
+                         "Ray instance)")
     try:
-        import ray
-    except ImportError:
-        raise SweepError("--ray needs Ray: pip install \"telesurg[ray]\"") from None
+        socket.create_connection((host.strip("[]"), int(port)), timeout=timeout).close()
+    except OSError as exc:
+        reason = exc.strerror or type(exc).__name__
+        raise SweepError(f"--ray {shown(address)}: no Ray cluster answers at {host}:{port} ({reason}); start "
+                         "one with `ray start --head`, or give --ray alone for a local instance") from None
+
+
+def _run_ray(todo: list[Run], logs: list[Path | None], address: str | None, done) -> None:
+    check_ray(address)
+    import ray
+
     if not ray.is_initialized():
         ray.init(address=address or None, include_dashboard=False, log_to_driver=False,
                  ignore_reinit_error=True, runtime_env={"env_vars": {"PYTHONPATH": os.pathsep.join(sys.path)}}
@@ -180,6 +203,8 @@ def run_sweep(sweep: Sweep, out_dir: str | Path, *, jobs: int | None = None, ray
     """
     from telesurg.batch import default_threads
 
+    if ray is not False:
+        check_ray(ray or None)
     out = prepare_output(sweep, out_dir, spec_text)
     journal = Journal(out)
     finished = journal.read()
