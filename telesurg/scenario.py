@@ -463,18 +463,19 @@ def _read_scenario_text(p: Path) -> str:
                     else "a device" if stat.S_ISCHR(info.st_mode) or stat.S_ISBLK(info.st_mode)
                     else "not a regular file")
             raise ScenarioError(f"{p}: is {kind}, expected a .toml scenario file")
-        if info.st_size > MAX_SCENARIO_BYTES:
-            raise ScenarioError(f"{p}: {info.st_size:,} bytes, too large for a scenario file "
-                                f"(at most {MAX_SCENARIO_BYTES:,})")
         with open(p, "rb") as f:
+            if f.read(len(_MCAP_MAGIC)) == _MCAP_MAGIC:  # a log of any size: say how to use it
+                raise ScenarioError(f"{p}: is an MCAP log, not a scenario file; to use the scenario it was "
+                                    f"run with, give --from {p}")
+            if info.st_size > MAX_SCENARIO_BYTES:
+                raise ScenarioError(f"{p}: {info.st_size:,} bytes, too large for a scenario file "
+                                    f"(at most {MAX_SCENARIO_BYTES:,})")
+            f.seek(0)
             raw = f.read(MAX_SCENARIO_BYTES + 1)
     except FileNotFoundError:
         raise ScenarioError(f"{p}: no such scenario file") from None
     except OSError as exc:  # ELOOP, EACCES, ENAMETOOLONG, EISDIR, ...
         raise ScenarioError(f"{p}: cannot read it ({exc.strerror or type(exc).__name__})") from None
-    if raw.startswith(_MCAP_MAGIC):
-        raise ScenarioError(f"{p}: is an MCAP log, not a scenario file; to use the scenario it was "
-                            f"run with, give --from {p}")
     if raw.startswith((b"\xff\xfe", b"\xfe\xff")):
         raise ScenarioError(f"{p}: is UTF-16 text (it starts with a UTF-16 byte order mark); "
                             "save it as UTF-8")

@@ -477,6 +477,11 @@ def test_scenario_from_prints_a_logs_scenario_and_an_mcap_given_as_a_file_gets_a
     one_line(stderr, "is an MCAP log, not a scenario file", f"--from {run_dir / 'run.mcap'}")
     status, _, stderr = cli("run", run_dir / "run.mcap", "--out", tmp_path / "o")
     assert status == 2 and "give --from" in stderr
+    big = tmp_path / "big.mcap"  # a default 20 s log is ~1.8 MB, past a scenario file's 1 MiB
+    big.write_bytes(b"\x89MCAP0\r\n" + bytes(2 << 20))
+    status, _, stderr = cli("run", big, "--out", tmp_path / "o")
+    assert status == 2
+    one_line(stderr, "is an MCAP log, not a scenario file", "give --from")
     (tmp_path / "junk.mcap").write_bytes(b"junk")
     status, _, stderr = cli("scenario", "--from", tmp_path / "junk.mcap")
     assert status == 2
