@@ -7,6 +7,8 @@ sources; if the installed versions differ from the build's, the first run
 compiles it instead. Set TELESURG_NO_PRECOMPILE=1 to skip this step.
 """
 
+import importlib.util
+import json
 import os
 import subprocess
 import sys
@@ -23,9 +25,25 @@ print("telesurg: native engine compiled into", native.packaged_cache_dir())
 """
 
 
+def stamp_git_state(build_lib: str) -> None:
+    """Record the checkout's commit in the built package: installed, it no longer sits in the checkout."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    spec = importlib.util.spec_from_file_location("_telesurg_git", os.path.join(here, "telesurg", "_git.py"))
+    git = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(git)  # alone: importing telesurg would need its run-time dependencies
+    state = git.git_state(here)
+    if state:
+        with open(os.path.join(build_lib, "telesurg", git.BUILD_GIT_FILE), "w") as f:
+            json.dump(state, f)
+
+
 class BuildWithNativeEngine(build_py):
     def run(self):
         super().run()
+        try:
+            stamp_git_state(os.path.abspath(self.build_lib))
+        except Exception as exc:  # provenance fails soft, as at run time
+            print(f"telesurg: the git commit was not recorded ({exc})", file=sys.stderr)
         if os.environ.get("TELESURG_NO_PRECOMPILE") or self.editable_mode:
             return
         try:

@@ -9,16 +9,16 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import json
 import platform
-import subprocess
 from importlib import metadata
 from pathlib import Path
 
 from telesurg import __version__
+from telesurg._git import BUILD_GIT_FILE, git_state
 from telesurg.scenario import Scenario
 
 PACKAGES = ("mujoco", "numpy", "scipy", "foxglove-sdk", "mcap", "orjson")
-GIT_TIMEOUT = 5.0  # s, per git call
 
 
 def scenario_hash(scenario: Scenario) -> str:
@@ -38,21 +38,14 @@ def provenance() -> dict[str, str]:
     out["python"] = platform.python_version()
     out["platform"] = platform.platform()
     out["machine"] = platform.machine()
-    out.update(git_state(Path(__file__).resolve().parent.parent))
+    out.update(git_state(Path(__file__).resolve().parent.parent) or built_git_state())
     return out
 
 
-def git_state(checkout: Path) -> dict[str, str]:
-    """{"git_commit", "git_dirty"} when checkout is the top of a git work tree, else {}."""
-    def git(*args: str) -> str:
-        return subprocess.run(["git", "-C", str(checkout), *args], capture_output=True, text=True,
-                              timeout=GIT_TIMEOUT, check=True).stdout.strip()
-
+def built_git_state() -> dict[str, str]:
+    """The commit `pip install .` recorded from its checkout (setup.py), for an installed package."""
     try:
-        if Path(git("rev-parse", "--show-toplevel")).resolve() != checkout:
-            return {}  # installed into some other repository's tree
-        commit = git("rev-parse", "HEAD")
-        dirty = bool(git("status", "--porcelain", "--untracked-files=no"))
-    except (OSError, subprocess.SubprocessError):
+        state = json.loads((Path(__file__).resolve().parent / BUILD_GIT_FILE).read_text())
+    except (OSError, ValueError):
         return {}
-    return {"git_commit": commit, "git_dirty": str(dirty).lower()}
+    return {k: str(state[k]) for k in ("git_commit", "git_dirty") if k in state}
