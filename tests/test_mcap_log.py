@@ -4,6 +4,7 @@ import json
 import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -202,3 +203,21 @@ def test_any_cut_or_flipped_byte_gives_data_or_a_log_error(run_dir, tmp_path):
                 read(broken)
             except LogError:
                 pass
+
+
+def test_the_git_commit_comes_from_the_checkout_or_from_what_the_install_recorded(tmp_path, monkeypatch):
+    """Editable or in the tree: git itself. Installed by `pip install .`: setup.py's _build_git.json."""
+    from telesurg import _git, provenance
+
+    root = Path(__file__).resolve().parents[1]
+    head = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True)
+    if head.returncode == 0 and Path(subprocess.run(["git", "-C", str(root), "rev-parse", "--show-toplevel"],
+                                                    capture_output=True, text=True).stdout.strip()) == root:
+        assert _git.git_state(root)["git_commit"] == head.stdout.strip()
+    assert _git.git_state(tmp_path) == {}  # not a checkout: left out
+    recorded = tmp_path / "_build_git.json"
+    recorded.write_text('{"git_commit": "abc123", "git_dirty": "false"}')
+    monkeypatch.setattr(provenance, "BUILD_GIT_FILE", str(recorded))  # an absolute path wins the join
+    assert provenance.built_git_state() == {"git_commit": "abc123", "git_dirty": "false"}
+    recorded.write_text("not json")
+    assert provenance.built_git_state() == {}
