@@ -169,7 +169,7 @@ def test_kill_9_then_resume_completes_the_table_without_duplicates_or_gaps(tmp_p
     resumed = subprocess.run([sys.executable, "-m", "telesurg", "sweep", path, "--out", out, "--no-report"],
                              capture_output=True, text=True, timeout=300)
     assert resumed.returncode == 0, resumed.stderr
-    assert f"{killed} already done" in resumed.stdout
+    assert f"{killed} already done; 48 in all, " in resumed.stdout  # the whole table, not this invocation
     rows = pq.read_table(out / "results.parquet").to_pylist()
     keys = [r["run"] for r in rows]
     assert len(keys) == len(set(keys)) == 48

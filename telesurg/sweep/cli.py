@@ -66,8 +66,7 @@ def sweep_command(args: argparse.Namespace) -> int:
                      f"runs are done and in {out / 'results.parquet'} (run it again to resume)", exit_status(exc))
     except Exception as exc:
         return _fail(f"sweep failed: {type(exc).__name__}: {exc}; finished runs are in {out}", 1)
-    print(f"{outcome.ran} runs in {outcome.wall_seconds:.1f} s ({outcome.real_time_factor:,.0f}x real time), "
-          f"{outcome.skipped} already done, {outcome.failed} not ok; {outcome.total} in all")
+    print(sweep_line(outcome))
     if outcome.tables:
         print("wrote " + " and ".join(str(p) for p in outcome.tables))
     if args.report and outcome.tables:
@@ -75,6 +74,15 @@ def sweep_command(args: argparse.Namespace) -> int:
         if status:
             return status
     return 0
+
+
+def sweep_line(outcome) -> str:
+    """What a sweep did, in one line: this invocation's runs, then the whole table's."""
+    line = (f"{outcome.ran} runs in {outcome.wall_seconds:.1f} s ({outcome.real_time_factor:,.0f}x real time), "
+            f"{outcome.failed} of them not ok")
+    if outcome.skipped:
+        line += f"; {outcome.skipped} already done"
+    return line + f"; {outcome.total} in all, {outcome.failed_in_all} not ok"
 
 
 def report_command(args: argparse.Namespace) -> int:

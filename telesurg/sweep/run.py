@@ -38,7 +38,8 @@ class SweepOutcome:
     total: int
     skipped: int  # already in the journal
     ran: int = 0
-    failed: int = 0  # status other than ok
+    failed: int = 0  # status other than ok, of the runs made now
+    failed_in_all: int = 0  # ... of every run in the table, earlier ones included
     wall_seconds: float = 0.0
     sim_seconds: float = 0.0  # simulated time of the runs made now
     tables: tuple[Path, ...] = ()
@@ -247,6 +248,7 @@ def run_sweep(sweep: Sweep, out_dir: str | Path, *, jobs: int | None = None, ray
         journal.close()
         rows = journal.read()
         ordered = [rows[r.key] for r in unique.values() if r.key in rows]
+        outcome.failed_in_all = sum(row["status"] != "ok" for row in ordered)
         if ordered:
             outcome.tables = write_tables(out, ordered)
     if outcome.interrupted is not None:
