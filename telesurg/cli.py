@@ -343,7 +343,7 @@ def _report(args: argparse.Namespace) -> int:
         raise
     except Exception as exc:  # a log the figures cannot be drawn from, a full disk, a bug: one line
         return _fail(f"report failed: {type(exc).__name__}: {exc}; no report was written to {out}", 1)
-    print(f"wrote {len(result.figures)} figures and {result.markdown_path}")
+    print(f"wrote {len(result.figures)} figure{'s' if len(result.figures) != 1 else ''} and {result.markdown_path}")
     if result.law and result.law != "adaptive":
         print(f"note: law {result.law}: a metrics table, no verdicts on the paper's claims (they are about "
               "its adaptive law)")
@@ -379,7 +379,7 @@ def _reproduce(args: argparse.Namespace) -> int:
                      "no report was written", 1)
     for claim in result.claims:
         print(f"{claim.verdict:8s} {claim.claim}: {claim.measured}")
-    print(f"wrote {len(result.figures)} figures and {result.markdown_path}")
+    print(f"wrote {len(result.figures)} figure{'s' if len(result.figures) != 1 else ''} and {result.markdown_path}")
     return 0
 
 

@@ -249,7 +249,7 @@ def recover_log(run: str | Path, out: str | Path) -> LogReport:
 def format_report(report: LogReport) -> str:
     """The text ``telesurg check`` prints."""
     lines = []
-    readable = (f"{report.messages:,} messages in {report.chunks} chunks, "
+    readable = (f"{report.messages:,} messages in {report.chunks} chunk{'s' if report.chunks != 1 else ''}, "
                 f"{report.readable_bytes:,} of {report.size:,} bytes")
     if report.corrupt:
         lines.append(f"{report.path}: CORRUPT, {report.corrupt}; readable before the damage: {readable}")

@@ -487,7 +487,9 @@ def description_markdown(scenario: Scenario) -> str:
 
 
 def not_judged_note(scenario: Scenario) -> str:
-    return (f"This run used the {describe.law(scenario)} law, not the paper's adaptive law: the "
+    law = describe.law(scenario)
+    used = law if law.startswith("custom law") else f"the {law} law"
+    return (f"This run used {used}, not the paper's adaptive law: the "
             "paper's Section 6 claims are about its law, so none is judged here; the metrics above "
             "describe the run.")
 

@@ -202,3 +202,12 @@ def test_a_unilateral_video_overlay_names_the_law_tissue_and_penetration(unilate
     i = int(np.searchsorted(log.t, 1.0))
     tip = log["slave.tip"][i, 1] + 0.0  # arm plane: the mount is at height 0
     assert replay.rest_height + replay.beats[1] - tip == pytest.approx(log["penetration"][i], abs=1e-9)
+
+
+def test_the_note_on_a_custom_law_names_it_once():
+    from telesurg.report import not_judged_note
+
+    note = not_judged_note(load_scenario(None, ['controller.law="user_components:MyLaw"',
+                                                 'simulation.engine="python"']))
+    assert note.startswith("This run used custom law user_components:MyLaw (imported), not the paper's")
+    assert "the pd law" in not_judged_note(load_scenario(None, ['controller.law="pd"']))

@@ -275,3 +275,9 @@ def test_a_preset_axis_over_a_base_that_writes_every_key_sets_that_network():
                                                      "channel": {"forward_delay": 0.2}},
                             "grid": {"channel": {"preset": ["satellite"]}}}).runs[0].scenario.channel
     assert (kept.forward_delay, kept.backward_delay) == (0.2, 0.3)
+
+
+def test_a_misspelled_sweep_name_lists_the_shipped_ones(tmp_path):
+    status, _, err = cli("sweep", "law-leage", "--out", tmp_path / "out")
+    assert status == 2
+    one_line(err, "law-leage: no such sweep spec (shipped: delay-gain-map, law-league, tissue-stiffness)")

@@ -99,5 +99,5 @@ def report_command(args: argparse.Namespace) -> int:
         return _fail(f"error: {exc}", 2)
     except KeyboardInterrupt:
         return _fail("sweep-report interrupted; figures written atomically, none half-made", 128 + signal.SIGINT)
-    print(f"wrote {len(report.figures)} figures and {report.markdown}")
+    print(f"wrote {len(report.figures)} figure{'s' if len(report.figures) != 1 else ''} and {report.markdown}")
     return 0

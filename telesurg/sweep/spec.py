@@ -128,6 +128,13 @@ def resolve_base(base: str, spec_dir: Path) -> dict[str, Any]:
         raise SweepError(f"base = {shown(base)}: {exc}") from None
 
 
+def shipped_specs() -> list[str]:
+    """The names of the sweep specs shipped in scenarios/sweeps/."""
+    from telesurg.library import scenarios_dir
+
+    return sorted(p.stem for p in (scenarios_dir() / "sweeps").glob("*.toml"))
+
+
 def spec_path(name_or_path: str) -> Path:
     """A sweep spec file as given, else a shipped one by name (scenarios/sweeps/NAME.toml)."""
     from telesurg.library import scenarios_dir
@@ -202,7 +209,7 @@ def load_sweep(path: str | Path | None = None, data: Mapping[str, Any] | None = 
         try:
             data = tomllib.loads(p.read_text(encoding="utf-8-sig"))
         except FileNotFoundError:
-            raise SweepError(f"{p}: no such sweep spec") from None
+            raise SweepError(f"{p}: no such sweep spec (shipped: {', '.join(shipped_specs())})") from None
         except (OSError, UnicodeDecodeError) as exc:
             raise SweepError(f"{p}: cannot read it ({type(exc).__name__})") from None
         except tomllib.TOMLDecodeError as exc:
