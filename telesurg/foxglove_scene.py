@@ -28,6 +28,7 @@ tissue's push back, on the slave tip (blue), FORCE_SCALE metres per newton.
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections.abc import Iterator
 
@@ -149,11 +150,11 @@ class PacketCounts:
             count = scenario.steps // self.period + 1
             lost = np.isnan(plan.draws[np.arange(count) % plan.draws.size])
             self.lost_steps = np.nonzero(lost)[0].astype(np.int64) * self.period
+        self._lost_list = self.lost_steps.tolist()  # bisect on a list: numpy's searchsorted costs ~5 us a call
 
     def at(self, step: int) -> dict[str, int]:
         """Sent and lost by step ``step`` (its own send included)."""
-        return {"sent": step // self.period + 1,
-                "lost": int(np.searchsorted(self.lost_steps, step, side="right"))}
+        return {"sent": step // self.period + 1, "lost": bisect.bisect_right(self._lost_list, step)}
 
 
 class FoxgloveScene:
