@@ -144,9 +144,9 @@ def test_metadata_carries_versions_platform_and_the_commit_when_there_is_one(tmp
     assert versions["platform"] == platform.platform() and versions["python"] == platform.python_version()
     for package in ("mujoco", "numpy", "foxglove-sdk", "mcap"):
         assert re.match(r"\d+\.\d+", versions[package]), package
-    checkout = Path(telesurg.__file__).resolve().parent.parent
-    if (checkout / ".git").exists():
-        assert re.fullmatch(r"[0-9a-f]{40}", versions["git_commit"])
+    package = Path(telesurg.__file__).resolve().parent
+    if (package.parent / ".git").exists() or (package / "_build_git.json").is_file():  # a checkout, or
+        assert re.fullmatch(r"[0-9a-f]{40}", versions["git_commit"])               # installed from one
         assert versions["git_dirty"] in ("true", "false")
     else:
         assert "git_commit" not in versions
