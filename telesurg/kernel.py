@@ -43,6 +43,21 @@ class Packed(NamedTuple):
     params: list[float]
     state: list[float]
 
+
+def check_codes(family: str, registry: dict) -> None:
+    """Refuse, on import, a registry where two models share a ``CODE``: the native dispatch would
+    silently run one in place of the other."""
+    owners: dict[int, str] = {}
+    for name, module in registry.items():
+        code = getattr(module, "CODE", None)
+        if not isinstance(code, int) or isinstance(code, bool):
+            raise RuntimeError(f"{family} {name!r}: its module needs an integer CODE for the native dispatch")
+        if code in owners:
+            raise RuntimeError(f"{family} {name!r}: CODE = {code} is already {owners[code]!r}'s; give each "
+                               "model its own CODE (and a branch for it in the family's dispatch)")
+        owners[code] = name
+
+
 kernel = register_jitable(error_model="numpy")
 """Mark a function as a kernel: plain Python when called from Python, compiled inline when called
 from a native kernel. Natively a division by zero gives inf or nan instead of raising (numba's

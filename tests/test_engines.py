@@ -16,9 +16,11 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
+from telesurg.control import LAWS
 from telesurg.mcaplog import POSE_TOPIC, STATE_TOPIC
 from telesurg.runner import simulate
-from telesurg.scenario import load_scenario
+from telesurg.scenario import ControllerConfig, load_scenario
+from telesurg.tissue import TISSUES
 
 INTEGRATORS = ["euler", "rk4", "implicitfast", "implicit"]
 WALL = {"wall_seconds", "real_time_factor", "engine", "files"}
@@ -57,7 +59,7 @@ def test_the_paper_scenario(tmp_path, integrator):
 def random_scenario(rng: np.random.Generator, index: int, trace_dir) -> list[str]:
     """One scenario's --set list: a law, a tissue, a contact mode, a motion, an intent and a channel."""
     pick = lambda items: items[int(rng.integers(len(items)))]  # noqa: E731
-    law = ["adaptive", "pd", "passive_pd", "wave"][index % 4]
+    law = list(LAWS)[index % len(LAWS)]  # the registries: a model added there is drawn here too
     args = [f"simulation.duration={pick([0.2, 0.3, 0.5])}", f"simulation.log_rate={pick([1000, 1000, 200])}",
             f'simulation.integrator="{INTEGRATORS[(index // 4) % 4]}"', f'controller.law="{law}"',
             f"master.q0=[{rng.uniform(-0.5, 0.8):.3f}, {rng.uniform(-0.3, 0.9):.3f}]",
@@ -65,9 +67,9 @@ def random_scenario(rng: np.random.Generator, index: int, trace_dir) -> list[str
             f"slave.m2={rng.uniform(2.0, 5.0):.3f}", f"operator.intent_omega={rng.uniform(0.1, 20):.3f}"]
     if law == "adaptive":
         args.append(f"controller.leakage={pick([0.0, 0.5, 3.0])}")
-    else:
+    elif hasattr(getattr(ControllerConfig(), law, None), "gravity"):
         args.append(f'controller.{law}.gravity="{pick(["estimate", "true", "none"])}"')
-    model = ["elastic", "kelvin_voigt", "kelvin_boltzmann", "maxwell", "hunt_crossley", "fractional"][index % 6]
+    model = list(TISSUES)[index % len(TISSUES)]
     args.append(f'tissue.model="{model}"')
     if model == "fractional":
         args.append(f"tissue.fractional.memory={pick([0.05, 0.3])}")
@@ -127,8 +129,7 @@ def test_the_randomized_scenarios_cover_every_feature(tmp_path):
     feature (so a new engine disagreement cannot hide in an untested corner)."""
     drawn = " ".join(" ".join(random_scenario(np.random.default_rng(1000 + i), i, tmp_path))
                      for i in range(SCENARIOS))
-    for word in ('"adaptive"', '"pd"', '"passive_pd"', '"wave"', '"elastic"', '"kelvin_voigt"',
-                 '"kelvin_boltzmann"', '"maxwell"', '"hunt_crossley"', '"fractional"', '"unilateral"',
+    for word in (*(f'"{name}"' for name in [*LAWS, *TISSUES]), '"unilateral"',
                  '"cardiac"', '"waypoints"', '"euler"', '"rk4"', '"implicitfast"', '"implicit"', "jitter=",
                  '"bernoulli"', '"gilbert_elliott"', "playout_delay", "send_period=0.002", "_trace=",
                  "delay_amplitude", '"lan"', "forward_delay=0.0 ", '"estimate"', '"true"', '"none"'):
@@ -145,3 +146,58 @@ def test_round_half_to_even_on_trace_ties():
     got = [channel.packet_delay(plan.params, 0, plan.draws, 0, k) for k in range(4)]
     assert got == [round(x / 1000 / 0.001) for x in (0.5, 1.5, 2.5, 3.5)] == [0, 2, 2, 4]
     assert all(math.isfinite(x) for x in plan.draws)
+
+
+# -- the registries and the native dispatch ---------------------------------------------------------
+
+def _same(a, b) -> bool:
+    return all(x == y or (math.isnan(x) and math.isnan(y)) for x, y in zip(a, b, strict=True))
+
+
+@pytest.mark.parametrize("name", list(LAWS))
+def test_every_registered_law_has_its_own_branch_in_the_native_dispatch(name):
+    """law_message and law_torque (what the native callback calls) reach this law's own kernels: a
+    law registered without a branch gets NaN there, and the run stops instead of running another law."""
+    from telesurg.control import law_message, law_torque
+    from telesurg.engine.components import pack
+
+    law = LAWS[name]
+    extra = ["channel.forward_delay=0.002", "channel.backward_delay=0.002"]
+    packed = pack(load_scenario(None, [f'controller.law="{name}"', *extra])).master
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        args = [float(v) for v in rng.uniform(-1.0, 1.0, 8)]
+        for dispatch, own in ((law_message, law.message), (law_torque, law.torque)):
+            s1, s2 = list(packed.state), list(packed.state)
+            assert _same(dispatch(law.CODE, packed.params, 0, s1, 0, *args), own(packed.params, 0, s2, 0, *args))
+            assert s1 == s2
+    assert all(math.isnan(v) for v in law_torque(max(m.CODE for m in LAWS.values()) + 1, packed.params, 0,
+                                                 list(packed.state), 0, *args))
+
+
+@pytest.mark.parametrize("name", list(TISSUES))
+def test_every_registered_tissue_has_its_own_branch_in_the_native_dispatch(name):
+    from telesurg.engine.components import pack_tissue
+    from telesurg.tissue.contact import AXES, MODEL_PARAMS, model_force
+
+    model = TISSUES[name]
+    packed = pack_tissue(load_scenario(None, [f'tissue.model="{name}"', "tissue.fractional.memory=0.01"]))
+    s1, s2 = list(packed.state), list(packed.state)
+    rng = np.random.default_rng(8)
+    for delta, rate, a in rng.uniform(-0.01, 0.01, (20, 3)):
+        got = model_force(model.CODE, packed.params, MODEL_PARAMS, s1, AXES, delta, rate, a)
+        assert got == model.force(packed.params, MODEL_PARAMS, s2, AXES, delta, rate, a)
+        assert s1 == s2
+    assert math.isnan(model_force(max(m.CODE for m in TISSUES.values()) + 1, packed.params, MODEL_PARAMS,
+                                  s1, AXES, 0.001, 0.0, 0.0))
+
+
+def test_two_models_with_one_code_are_refused_on_import():
+    from telesurg.kernel import check_codes
+    from telesurg.tissue import elastic, maxwell
+
+    class Twin:
+        CODE = maxwell.CODE
+
+    with pytest.raises(RuntimeError, match="'twin': CODE = 3 is already 'maxwell''s"):
+        check_codes("tissue.model", {"elastic": elastic, "maxwell": maxwell, "twin": Twin})

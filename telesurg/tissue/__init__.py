@@ -8,6 +8,8 @@ engine only): see README "A component of your own".
 
 from __future__ import annotations
 
+from telesurg.kernel import check_codes
 from telesurg.tissue import elastic, fractional, hunt_crossley, kelvin_boltzmann, kelvin_voigt, maxwell
 
 TISSUES = {m.NAME: m for m in (elastic, kelvin_voigt, kelvin_boltzmann, maxwell, hunt_crossley, fractional)}
+check_codes("tissue.model", TISSUES)

@@ -20,6 +20,8 @@ from __future__ import annotations
 from telesurg.kernel import kernel
 from telesurg.tissue import elastic, fractional, hunt_crossley, kelvin_boltzmann, kelvin_voigt, maxwell
 
+NAN = float("nan")
+
 ATTACHED, UNILATERAL = 0, 1
 
 # Parameters: then the model's own, from MODEL_PARAMS
@@ -43,7 +45,9 @@ def model_force(code, P, p, S, s, delta, rate, a):
         return maxwell.force(P, p, S, s, delta, rate, a)
     if code == hunt_crossley.CODE:
         return hunt_crossley.force(P, p, S, s, delta, rate, a)
-    return fractional.force(P, p, S, s, delta, rate, a)
+    if code == fractional.CODE:
+        return fractional.force(P, p, S, s, delta, rate, a)
+    return NAN  # a CODE with no branch here: non-finite, so the run stops, never runs another model
 
 
 @kernel
