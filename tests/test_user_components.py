@@ -104,3 +104,21 @@ def test_a_law_may_answer_in_numpy(tmp_path):
     for key in ("master.tau", "slave.tau", "slave.q", "sync_error"):
         np.testing.assert_array_equal(a[key], b[key])
     np.testing.assert_array_equal(b["master.theta_hat"][0], [0.1, 0.2, 0.3])
+
+
+@pytest.mark.parametrize("overrides,words", [
+    (['tissue.model="user_components:ScalarTissue"', "tissue.custom.stiffness=5.0"],
+     ["run failed", "tissue.model = 'user_components:ScalarTissue': force() returned 1.0; expected two floats"]),
+    (['tissue.model="user_components:ScalarTissue"'],
+     ["tissue.model = 'user_components:ScalarTissue': ScalarTissue(params, context) raised KeyError"]),
+    (['controller.law="user_components:OneArgument"'],
+     ["controller.law = 'user_components:OneArgument': OneArgument(params, context) raised TypeError"]),
+    (['controller.law="user_components:FailingLaw"'],
+     ["controller.law = 'user_components:FailingLaw': torque() raised KeyError: \"'stiffness'\""]),
+])
+def test_a_component_that_fails_in_the_run_is_named_in_the_one_line(tmp_path, overrides, words):
+    """Not a bare "TypeError: 'float' object is not iterable": which key, which class, which method."""
+    sets = [a for o in overrides for a in ("--set", o)]
+    status, _, err = cli("run", *PYTHON, "--set", "simulation.duration=0.05", *sets, "--out", tmp_path / "x")
+    assert status == 1
+    one_line(err, *words)

@@ -59,3 +59,28 @@ class NumpyLaw(MyLaw):
         import numpy as np
 
         return np.asarray(super().torque(q, dq, received))
+
+
+class ScalarTissue:
+    """A tissue whose force is one number, not (Fx, Fy): a mistake the loop must name."""
+
+    def __init__(self, params, context) -> None:
+        self.k = params["stiffness"]  # KeyError when [tissue.custom] lacks it
+
+    def force(self, t, tip, tip_velocity):
+        return 1.0
+
+
+class OneArgument:
+    """A law whose __init__ takes the wrong arguments."""
+
+    def __init__(self, params) -> None:
+        pass
+
+    message = MyLaw.message
+    torque = MyLaw.torque
+
+
+class FailingLaw(MyLaw):
+    def torque(self, q, dq, received):
+        raise KeyError("stiffness")

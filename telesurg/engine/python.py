@@ -25,6 +25,7 @@ import mujoco
 import numpy as np
 
 from telesurg import metrics
+from telesurg.config import shown
 from telesurg.control import LAWS, KernelLaw, side_context
 from telesurg.dynamics import tip_terms
 from telesurg.engine.checks import REASONS, sample_out_of_bounds, torque_in_bounds
@@ -34,7 +35,7 @@ from telesurg.model import Plant, initial_data, plant_for, warning_names
 from telesurg.motion import motion
 from telesurg.network import channel
 from telesurg.operator import operator_force
-from telesurg.scenario import import_component
+from telesurg.scenario import COMPONENT_METHODS, import_component
 from telesurg.tissue import contact
 
 ZERO_MESSAGE = (0.0, 0.0, 0.0, 0.0)
@@ -135,8 +136,55 @@ def _theta_hat(law) -> tuple[float, float, float]:
     return (0.0, 0.0, 0.0) if theta is None else tuple(float(v) for v in theta)
 
 
+class ComponentError(RuntimeError):
+    """A user's component failed: the message names its key, its class and the method."""
+
+
+#: The methods whose result the loop unpacks as exactly two floats.
+_PAIRS = frozenset({"torque", "force"})
+
+
+class NamedComponent:
+    """A user's component with its errors named (which key, which class, which method), since a bare
+    "TypeError: 'float' object is not iterable" from inside the loop names none of them. Attributes
+    (``theta_hat``, ``surface_height``, ...) pass through; the methods the loop calls are wrapped."""
+
+    def __init__(self, key: str, path: str, component) -> None:
+        self._key, self._path, self._component = key, path, component
+
+    def __getattr__(self, name: str):
+        value = getattr(self._component, name)
+        if name not in COMPONENT_METHODS[self._key] and name != "surface_height" or not callable(value):
+            return value
+        where = f"{self._key} = {shown(self._path)}: {name}()"
+        pair = name in _PAIRS
+
+        def call(*args):
+            try:
+                result = value(*args)
+            except Exception as exc:
+                raise ComponentError(f"{where} raised {type(exc).__name__}: {shown(str(exc))}") from exc
+            if pair:
+                try:
+                    if len(result) == 2:
+                        return result
+                except TypeError:
+                    pass
+                raise ComponentError(f"{where} returned {shown(result)}; expected two floats")
+            return result
+
+        self.__dict__[name] = call  # later calls skip __getattr__
+        return call
+
+
 def _custom(scenario, key: str, path: str, params, role: str):
-    return import_component(key, path)(dict(params), ComponentContext(scenario, role))
+    cls = import_component(key, path)
+    try:
+        component = cls(dict(params), ComponentContext(scenario, role))
+    except Exception as exc:
+        raise ComponentError(f"{key} = {shown(path)}: {cls.__name__}(params, context) raised "
+                             f"{type(exc).__name__}: {shown(str(exc))} (README \"A component of your own\")") from exc
+    return NamedComponent(key, path, component)
 
 
 # -- the loop ---------------------------------------------------------------------------------
