@@ -200,6 +200,21 @@ class StateLog:
         return scenario_from_dict(json.loads(self.metadata["scenario"]["json"]))
 
 
+def scenario_of(log: StateLog, path: Path) -> Scenario:
+    """The scenario a read log was run with; LogError (one line) when it cannot be rebuilt here."""
+    from telesurg.outputs import short_text
+    from telesurg.scenario import ScenarioError
+
+    try:
+        return log.scenario()
+    except ScenarioError as exc:  # e.g. a user's component that is not importable in this environment
+        raise LogError(f"{path}: the scenario it was run with cannot be rebuilt here: "
+                       f"{short_text(str(exc), 200)}") from None
+    except (KeyError, ValueError, TypeError) as exc:
+        raise LogError(f"{path}: no readable scenario metadata ({type(exc).__name__}: "
+                       f"{short_text(str(exc), 200)})") from None
+
+
 def resolve_log_path(run: str | Path) -> Path:
     """A run directory (its run.mcap) or an .mcap file."""
     p = Path(run)

@@ -45,7 +45,7 @@ from telesurg.force_arrows import (  # noqa: F401  (FORCE_SCALE, ARROW_MIN_LENGT
     arrow_segment,
     tip_forces,
 )
-from telesurg.mcaplog import LogError, read_pose_log, read_state_log, resolve_log_path
+from telesurg.mcaplog import LogError, read_pose_log, read_state_log, resolve_log_path, scenario_of
 from telesurg.outputs import OutputError, atomic_path, check_output_file, partial_path
 
 DEFAULT_CAMERA = "video"  # the MJCF camera used unless --camera says otherwise
@@ -170,10 +170,7 @@ def _load_replay(run: str | Path):
     path = resolve_log_path(run)
     poses = read_pose_log(path)
     states = read_state_log(path)
-    try:
-        scenario = states.scenario()
-    except (KeyError, ValueError, TypeError) as exc:
-        raise LogError(f"{path}: no readable scenario metadata ({type(exc).__name__}: {exc})") from None
+    scenario = scenario_of(states, path)
     try:
         model = mujoco.MjModel.from_xml_string(poses.model_xml())
     except ValueError as exc:

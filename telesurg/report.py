@@ -53,7 +53,7 @@ from telesurg.figures import (
     lost_packet_times,
     velocity_error,
 )
-from telesurg.mcaplog import LogError, StateLog, read_state_log, resolve_log_path
+from telesurg.mcaplog import LogError, StateLog, read_state_log, resolve_log_path, scenario_of
 from telesurg.metrics import (
     SETTLING_FRACTION,
     ULTIMATE_WINDOW,
@@ -65,7 +65,7 @@ from telesurg.metrics import (
     settling_time_to,
     state_norm,
 )
-from telesurg.outputs import RUN_DERIVED, remove_stale, short_text, write_text_atomic
+from telesurg.outputs import RUN_DERIVED, remove_stale, write_text_atomic
 from telesurg.scenario import Scenario
 from telesurg.theory import UltimateBound, theorem2_bound
 
@@ -534,11 +534,7 @@ def report_run(run: str | Path, out_dir: str | Path, fmt: Format = "png") -> Rep
     """
     path = resolve_log_path(run)
     log = read_state_log(path)
-    try:
-        s = log.scenario()
-    except (KeyError, ValueError, TypeError) as exc:  # ScenarioError is a ValueError
-        raise LogError(f"{path}: no readable scenario metadata ({type(exc).__name__}: "
-                       f"{short_text(str(exc), 200)})") from None
+    s = scenario_of(log, path)
     status = run_status(log, path)
     out = Path(out_dir)
     with _all_or_nothing(out), np.errstate(all="ignore"):

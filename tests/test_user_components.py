@@ -122,3 +122,13 @@ def test_a_component_that_fails_in_the_run_is_named_in_the_one_line(tmp_path, ov
     status, _, err = cli("run", *PYTHON, "--set", "simulation.duration=0.05", *sets, "--out", tmp_path / "x")
     assert status == 1
     one_line(err, *words)
+
+
+def test_report_and_render_on_a_log_whose_component_is_not_importable_say_so(tmp_path):
+    status, _, err = cli("run", *LAW, *PYTHON, "--out", tmp_path / "a")
+    assert status == 0, err
+    for command in ("report", "render"):
+        result = telesurg(command, tmp_path / "a", env={"PYTHONPATH": ""})  # user_components not on the path
+        assert result.returncode == 2
+        one_line(result.stderr, "the scenario it was run with cannot be rebuilt here",
+                 "controller.law = 'user_components:MyLaw': cannot import user_components")
