@@ -162,3 +162,22 @@ def test_the_native_engine_holds_no_state_outside_userdata():
 def test_scenario_dataclass_is_frozen():
     with pytest.raises(dataclasses.FrozenInstanceError):
         short().simulation.engine = "python"
+
+
+def test_a_kernel_that_does_not_compile_is_named_in_one_line():
+    """numba's TypingError runs to pages; the line keeps its first line and the innermost model file."""
+    from telesurg.engine.native import compile_error_line
+
+    text = ("Failed in nopython mode pipeline (step: nopython frontend)\n"
+            "No implementation of function Function(<function control_call>) found for signature:\n"
+            "   TypingError: Failed in nopython mode pipeline (step: nopython frontend)\n"
+            "   No implementation of function Function(<built-in function add>) found for signature:\n"
+            "   >>> add(Literal[str](<object type:float64*>), float64)\n\n"
+            '   File "/x/telesurg/tissue/my_model.py", line 33:\n   def force(P, p, S, s, delta, rate, a):\n'
+            '   File "/x/telesurg/tissue/contact.py", line 45:\n'
+            'File "/x/telesurg/engine/_callback.py", line 40:\ndef control(m, d):\n    <source elided>\n')
+    line = compile_error_line(TypeError(text))
+    assert "\n" not in line
+    assert line.startswith("the native engine did not compile (TypeError: No implementation of function "
+                           "Function(<built-in function add>)")
+    assert "at /x/telesurg/tissue/my_model.py:33;" in line and 'simulation.engine = "python"' in line

@@ -15,6 +15,7 @@ import contextlib
 import dataclasses
 import hashlib
 import os
+import re
 import time
 from pathlib import Path
 
@@ -128,11 +129,31 @@ def callback():
         start = time.perf_counter()
         target = cache_dir()
         fresh = not any(target.glob("*.nbi"))
-        with _numba_cache_at(target):
-            from telesurg.engine import _callback
+        try:
+            with _numba_cache_at(target):
+                from telesurg.engine import _callback
+        except Exception as exc:  # numba's TypingError and kin: pages long, the kernel's file deep inside
+            raise NativeCompileError(compile_error_line(exc)) from exc
         _CALLBACK = _callback.control.ctypes
         LAST_LOAD.update(seconds=time.perf_counter() - start, compiled=fresh, where=str(target))
     return _CALLBACK
+
+
+class NativeCompileError(RuntimeError):
+    """numba could not compile the native callback (a kernel outside the form telesurg/kernel.py states)."""
+
+
+def compile_error_line(exc: BaseException) -> str:
+    """One line for a failed compile: numba's first line and the innermost telesurg source it names."""
+    lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
+    # numba nests one "Failed in nopython mode pipeline" per inlined call; the innermost says what failed
+    failed = [i for i, line in enumerate(lines) if "Failed in nopython mode pipeline" in line]
+    cause = lines[failed[-1] + 1] if failed and failed[-1] + 1 < len(lines) else (lines or [""])[0]
+    places = re.findall(r'File "([^"]+)", line (\d+)', str(exc))  # innermost first
+    where = f" at {places[0][0]}:{places[0][1]}" if places else ""
+    return (f"the native engine did not compile ({type(exc).__name__}: {cause[:200]}){where}; every kernel must "
+            "keep the form telesurg/kernel.py states; simulation.engine = \"python\" runs the same kernels as "
+            "plain Python")
 
 
 def compile_into(target: Path) -> None:
