@@ -342,8 +342,8 @@ def simulate(
                     rows, events = run.drain()
                     reached = run.steps_done
                     more = run.running and reached < n
-                    if more:
-                        start_chunk()
+                    if more and overlap:
+                        start_chunk()  # steps on the worker while this thread logs
                     log(rows, events)
                     if bar is not None:
                         bar.update(reached - bar.n)
@@ -351,6 +351,8 @@ def simulate(
                         on_chunk(reached)
                     if not more:
                         break
+                    if not overlap:
+                        start_chunk()  # after the log: a chunk that fails must not take the last one's rows
             finally:
                 if pending is not None:  # interrupted while a chunk steps: let it finish first
                     pending.result()
@@ -372,6 +374,10 @@ def simulate(
         interrupted = Interrupted(name)
     except Exception as exc:
         status, message = "failed", f"run failed at t = {run.steps_done * dt:.3f} s: {exc}"
+        try:  # the rows the failing chunk made before it failed (a user's component raised)
+            log(*run.drain())
+        except Exception:  # the log is being closed anyway; the failure is what is reported
+            pass
         raise
     finally:
         wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start

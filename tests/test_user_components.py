@@ -132,3 +132,28 @@ def test_report_and_render_on_a_log_whose_component_is_not_importable_say_so(tmp
         assert result.returncode == 2
         one_line(result.stderr, "the scenario it was run with cannot be rebuilt here",
                  "controller.law = 'user_components:MyLaw': cannot import user_components")
+
+
+def test_a_component_may_replace_its_own_methods_and_answer_in_any_iterable(tmp_path):
+    status, _, err = cli("run", *LAW, *PYTHON, "--set", 'controller.law="user_components:SwitchingLaw"',
+                         "--out", tmp_path / "a")
+    assert status == 0, err
+    tau = read_state_log(tmp_path / "a")["master.tau"]
+    assert np.any(tau[:9] != 0.0) and np.all(tau[10:] == 0.0)  # torque(k) for k >= 9 is zero()'s
+
+
+def test_a_scalar_message_is_named_in_the_one_line(tmp_path):
+    status, _, err = cli("run", *LAW, *PYTHON, "--set", 'controller.law="user_components:ScalarMessage"',
+                         "--out", tmp_path / "a")
+    assert status == 1
+    one_line(err, "controller.law = 'user_components:ScalarMessage': message() returned", "at most 4 floats")
+
+
+def test_a_failing_component_keeps_the_rows_made_before_it_failed(tmp_path):
+    """The failing chunk's rows up to the failure, and every earlier chunk's, are in the log."""
+    status, _, err = cli("run", *PYTHON, "--set", 'controller.law="user_components:LateFailingLaw"',
+                         "--set", "simulation.duration=6", "--set", "simulation.log_rate=100",
+                         "--out", tmp_path / "a")
+    assert status == 1, err
+    t = read_state_log(tmp_path / "a").t
+    assert t[-1] == pytest.approx(4.49, abs=0.011)  # the law raises in torque() at t = 4.5 s

@@ -84,3 +84,33 @@ class OneArgument:
 class FailingLaw(MyLaw):
     def torque(self, q, dq, received):
         raise KeyError("stiffness")
+
+
+class SwitchingLaw(MyLaw):
+    """Replaces its own torque after 10 calls, and answers in generators: both as a plain object would."""
+
+    def __init__(self, params, context) -> None:
+        super().__init__(params, context)
+        self.calls = 0
+
+    def torque(self, q, dq, received):
+        self.calls += 1
+        if self.calls == 10:
+            self.torque = self.zero
+        return (float(v) for v in super().torque(q, dq, received))
+
+    def zero(self, q, dq, received):
+        return map(float, (0.0, 0.0))
+
+
+class ScalarMessage(MyLaw):
+    def message(self, q, dq, received):
+        return q[0]
+
+
+class LateFailingLaw(MyLaw):
+    def torque(self, q, dq, received):
+        self.steps = getattr(self, "steps", 0) + 1
+        if self.steps > 4500:  # t = 4.5 s at 1 ms
+            raise RuntimeError("late failure")
+        return super().torque(q, dq, received)

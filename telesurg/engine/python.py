@@ -21,6 +21,8 @@ later calls hold the outputs), at t_k = k dt:
 
 from __future__ import annotations
 
+import functools
+
 import mujoco
 import numpy as np
 
@@ -140,41 +142,44 @@ class ComponentError(RuntimeError):
     """A user's component failed: the message names its key, its class and the method."""
 
 
-#: The methods whose result the loop unpacks as exactly two floats.
-_PAIRS = frozenset({"torque", "force"})
+#: How many floats the loop takes from each method's result (message: at most four).
+_RESULT_SIZES = {"torque": (2, 2), "force": (2, 2), "message": (0, 4)}
 
 
 class NamedComponent:
     """A user's component with its errors named (which key, which class, which method), since a bare
     "TypeError: 'float' object is not iterable" from inside the loop names none of them. Attributes
-    (``theta_hat``, ``surface_height``, ...) pass through; the methods the loop calls are wrapped."""
+    (``theta_hat``, ``surface_height``, ...) pass through; each call of a method the loop uses looks
+    the method up afresh (a component may replace its own) and checks the result's size."""
 
     def __init__(self, key: str, path: str, component) -> None:
         self._key, self._path, self._component = key, path, component
 
     def __getattr__(self, name: str):
+        if name in ("_key", "_path", "_component"):  # not set yet (copy, pickle): no recursion
+            raise AttributeError(name)
         value = getattr(self._component, name)
         if name not in COMPONENT_METHODS[self._key] and name != "surface_height" or not callable(value):
             return value
+        return functools.partial(self._call, name)
+
+    def _call(self, name: str, *args):
         where = f"{self._key} = {shown(self._path)}: {name}()"
-        pair = name in _PAIRS
-
-        def call(*args):
-            try:
-                result = value(*args)
-            except Exception as exc:
-                raise ComponentError(f"{where} raised {type(exc).__name__}: {shown(str(exc))}") from exc
-            if pair:
-                try:
-                    if len(result) == 2:
-                        return result
-                except TypeError:
-                    pass
-                raise ComponentError(f"{where} returned {shown(result)}; expected two floats")
+        try:
+            result = getattr(self._component, name)(*args)
+        except Exception as exc:
+            raise ComponentError(f"{where} raised {type(exc).__name__}: {shown(str(exc))}") from exc
+        size = _RESULT_SIZES.get(name)
+        if size is None:
             return result
-
-        self.__dict__[name] = call  # later calls skip __getattr__
-        return call
+        try:
+            values = tuple(result)  # any iterable of numbers, as before: tuples, lists, arrays, generators
+        except TypeError:
+            values = None
+        if values is None or not size[0] <= len(values) <= size[1]:
+            wanted = "two floats" if size[0] == size[1] else f"at most {size[1]} floats"
+            raise ComponentError(f"{where} returned {shown(result)}; expected {wanted}")
+        return values
 
 
 def _custom(scenario, key: str, path: str, params, role: str):
