@@ -192,6 +192,42 @@ def test_every_registered_tissue_has_its_own_branch_in_the_native_dispatch(name)
                                   s1, AXES, 0.001, 0.0, 0.0))
 
 
+@pytest.mark.parametrize("contact", ["attached", "unilateral"])
+@pytest.mark.parametrize("penetration", [0.01, -0.01])
+def test_a_tissue_code_without_a_branch_gives_nan_in_both_contact_modes(contact, penetration):
+    """In contact or not, clamped or not: the NaN reaches the force, and the run stops as diverged."""
+    from telesurg.engine.components import pack_tissue
+    from telesurg.tissue.contact import MODEL, tissue_force
+
+    packed = pack_tissue(load_scenario(None, [f'tissue.contact="{contact}"', 'tissue.model="elastic"']))
+    P, S = list(packed.params), list(packed.state)
+    tissue_force(P, 0, S, 0, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # step 0: records the tip's start
+    P[MODEL] = float(max(m.CODE for m in TISSUES.values()) + 1)
+    fx, fy = tissue_force(P, 0, S, 0, 0.5, -penetration, 0.0, 0.0, 0.0, 0.0, 0.0)
+    assert math.isnan(fy)
+
+
+def test_every_motion_and_intent_reaches_its_own_kernel_and_an_unknown_code_gives_nan():
+    from telesurg import motion as motion_family
+    from telesurg import operator as operator_family
+
+    for name, module in motion_family.MOTIONS.items():
+        s = load_scenario(None, [f'tissue.motion="{name}"'])
+        P = module.pack(s.tissue)
+        for t in (0.0, 0.37, 2.9):
+            assert motion_family.motion(module.CODE, P, 0, t) == module.motion(P, 0, t)
+    assert all(math.isnan(v) for v in motion_family.motion(99, P, 0, 0.5))
+    for name, module in operator_family.INTENTS.items():
+        s = load_scenario(None, [f'operator.intent="{name}"', "operator.waypoints=[[0, 0, 0], [1, 0.01, 0]]"])
+        packed = operator_family.pack(s.operator, s.simulation.timestep)
+        P = list(packed.params)
+        for t in (0.0, 0.4, 3.0):
+            own = module.intent(P, operator_family.INTENT_PARAMS, t, P[0])
+            assert operator_family.intent_force(P, 0, t, P[0]) == own
+        P[operator_family.INTENT] = 99.0
+        assert all(math.isnan(v) for v in operator_family.intent_force(P, 0, 0.5, P[0]))
+
+
 def test_two_models_with_one_code_are_refused_on_import():
     from telesurg.kernel import check_codes
     from telesurg.tissue import elastic, maxwell

@@ -7,14 +7,18 @@ its analytic derivative (m/s). One file per motion, registered here.
 
 from __future__ import annotations
 
-from telesurg.kernel import kernel
+from telesurg.kernel import check_codes, kernel
 from telesurg.motion import cardiac, sinusoid
 
 MOTIONS = {m.NAME: m for m in (sinusoid, cardiac)}
+check_codes("tissue.motion", MOTIONS)
+NAN = float("nan")
 
 
 @kernel
 def motion(code, P, p, t):
     if code == sinusoid.CODE:
         return sinusoid.motion(P, p, t)
-    return cardiac.motion(P, p, t)
+    if code == cardiac.CODE:
+        return cardiac.motion(P, p, t)
+    return NAN, NAN, NAN  # a CODE with no branch here: non-finite, so the run stops

@@ -14,10 +14,12 @@ zero at k = 0. The intent (``operator.intent``) is one file per kind here:
 
 from __future__ import annotations
 
-from telesurg.kernel import Packed, kernel
+from telesurg.kernel import Packed, check_codes, kernel
 from telesurg.operator import sinusoid, waypoints
 
 INTENTS = {m.NAME: m for m in (sinusoid, waypoints)}
+check_codes("operator.intent", INTENTS)
+NAN = float("nan")
 
 # Parameters: then the intent's, from INTENT_PARAMS
 STIFFNESS, DAMPING, MASS_OVER_DT, INTENT = 0, 1, 2, 3
@@ -38,7 +40,9 @@ def pack(operator, timestep: float) -> Packed:
 def intent_force(P, p, t, kh):
     if P[p + INTENT] == sinusoid.CODE:
         return sinusoid.intent(P, p + INTENT_PARAMS, t, kh)
-    return waypoints.intent(P, p + INTENT_PARAMS, t, kh)
+    if P[p + INTENT] == waypoints.CODE:
+        return waypoints.intent(P, p + INTENT_PARAMS, t, kh)
+    return NAN, NAN  # a CODE with no branch here: non-finite, so the run stops
 
 
 @kernel

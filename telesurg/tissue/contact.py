@@ -85,9 +85,9 @@ def tissue_force(P, p, S, s, x, y, vx, vy, a, surface, surface_rate):
     if penetration > 0.0:
         S[s + IN_CONTACT] = 1.0
         f = model_force(code, P, m, S, s + AXES, penetration, surface_rate - vy, a)
-        normal = f if f > 0.0 else 0.0
+        normal = f if not f <= 0.0 else 0.0  # the tissue never pulls; a NaN (no dispatch branch) stays
         return 0.0, -normal
     S[s + IN_CONTACT] = 0.0
-    model_force(code, P, m, S, s + AXES, 0.0, 0.0, 0.0)
-    normal = 0.0
+    idle = model_force(code, P, m, S, s + AXES, 0.0, 0.0, 0.0)
+    normal = 0.0 if idle == idle else idle  # nothing applied out of contact, but a NaN still stops the run
     return 0.0, -normal
