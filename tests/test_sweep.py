@@ -254,12 +254,20 @@ def test_a_sweep_on_a_local_ray_instance_equals_the_local_sweep(tmp_path):
     assert local == remote
 
 
-@pytest.mark.parametrize("address,message", [("127.0.0.1:1", "no Ray cluster answers at 127.0.0.1:1"),
-                                             ("nowhere", "expected HOST:PORT or ray://HOST:PORT")])
-def test_a_ray_address_where_nothing_answers_is_refused_before_anything_is_written(tmp_path, address, message):
+@pytest.mark.parametrize("address,env,message", [
+    ("127.0.0.1:1", "", "--ray '127.0.0.1:1': no Ray cluster answers at 127.0.0.1:1"),
+    ("ray://127.0.0.1:1", "", "no Ray cluster answers at 127.0.0.1:1"),
+    ("nowhere", "", "expected HOST:PORT, ray://HOST:PORT, auto or local"),
+    (None, "127.0.0.1:1", "--ray (RAY_ADDRESS='127.0.0.1:1'): no Ray cluster answers at 127.0.0.1:1"),
+    ("auto", "", "--ray 'auto': cannot connect (ConnectionError: Could not find any running Ray instance"),
+])
+def test_a_ray_address_where_nothing_answers_is_refused_before_anything_is_written(tmp_path, monkeypatch,
+                                                                                   address, env, message):
     """ray.init retries an address that does not answer for minutes: the sweep probes it first."""
     pytest.importorskip("ray")
-    status, _, err = cli("sweep", "tissue-stiffness", "--ray", address, "--out", tmp_path / "out")
+    monkeypatch.setenv("RAY_ADDRESS", env) if env else monkeypatch.delenv("RAY_ADDRESS", raising=False)
+    ray_args = ["--ray"] + ([address] if address else [])
+    status, _, err = cli("sweep", "tissue-stiffness", *ray_args, "--out", tmp_path / "out")
     assert status == 2
     one_line(err, message)
     assert not (tmp_path / "out").exists()
@@ -281,3 +289,16 @@ def test_a_misspelled_sweep_name_lists_the_shipped_ones(tmp_path):
     status, _, err = cli("sweep", "law-leage", "--out", tmp_path / "out")
     assert status == 2
     one_line(err, "law-leage: no such sweep spec (shipped: delay-gain-map, law-league, tissue-stiffness)")
+
+
+def test_the_closing_line_counts_this_invocation_then_the_whole_table():
+    from telesurg.sweep.cli import sweep_line
+    from telesurg.sweep.run import SweepOutcome
+
+    resumed = SweepOutcome(Path("d"), total=88, skipped=38, ran=50, failed=14, failed_in_all=22, wall_seconds=1.5,
+                           sim_seconds=1000.0)
+    assert sweep_line(resumed) == "50 runs in 1.5 s (667x real time), 14 of them not ok; 38 already done; " \
+                                  "88 in all, 22 not ok"
+    one = SweepOutcome(Path("d"), total=1, skipped=0, ran=1, failed=0, failed_in_all=0, wall_seconds=2.0,
+                       sim_seconds=20.0)
+    assert sweep_line(one) == "1 run in 2.0 s (10x real time), 0 of them not ok; 1 in all, 0 not ok"

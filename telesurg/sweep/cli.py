@@ -78,7 +78,8 @@ def sweep_command(args: argparse.Namespace) -> int:
 
 def sweep_line(outcome) -> str:
     """What a sweep did, in one line: this invocation's runs, then the whole table's."""
-    line = (f"{outcome.ran} runs in {outcome.wall_seconds:.1f} s ({outcome.real_time_factor:,.0f}x real time), "
+    runs = f"{outcome.ran} run{'s' if outcome.ran != 1 else ''}"
+    line = (f"{runs} in {outcome.wall_seconds:.1f} s ({outcome.real_time_factor:,.0f}x real time), "
             f"{outcome.failed} of them not ok")
     if outcome.skipped:
         line += f"; {outcome.skipped} already done"

@@ -13,6 +13,7 @@ from __future__ import annotations
 import importlib.util
 import json
 import os
+import re
 import socket
 import sys
 import time
@@ -22,7 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from telesurg.config import shown
-from telesurg.outputs import check_output_dir, make_output_dir, write_text_atomic
+from telesurg.outputs import check_output_dir, make_output_dir, short_text, write_text_atomic
 from telesurg.scenario import scenario_from_dict
 from telesurg.sweep.spec import Run, Sweep, SweepError
 from telesurg.sweep.table import Journal, make_row, write_tables
@@ -140,35 +141,44 @@ def _collect(futures: dict[Future, Run], done, pool) -> None:
         raise
 
 
-def check_ray(address: str | None, timeout: float = 5.0) -> None:
-    """Refuse a Ray that cannot run the sweep, before anything is written: Ray not installed, or no
-    cluster answering at ``address`` (``host:port`` or ``ray://host:port``; ``auto`` is Ray's to find).
-    ray.init itself retries an address that does not answer for minutes."""
+def connect_ray(address: str | None, timeout: float = 5.0) -> None:
+    """Connect to Ray before anything is written; SweepError (exit 2) when it cannot run the sweep.
+
+    ``address``: None or "" for a local instance (or the cluster RAY_ADDRESS names), "auto", "local",
+    ``host:port`` or ``ray://host:port``. ray.init itself retries an address where nothing answers for
+    minutes, so an explicit one is probed first.
+    """
     if importlib.util.find_spec("ray") is None:
         raise SweepError("--ray needs Ray: pip install \".[ray]\" in a clone, or \"telesurg[ray]\"")
-    if not address or address == "auto":
-        return
-    where = address.removeprefix("ray://")
-    host, _, port = where.rpartition(":")
-    if not host or not port.isdigit() or not 0 < int(port) < 65536:
-        raise SweepError(f"--ray {shown(address)}: expected HOST:PORT or ray://HOST:PORT (no address: a local "
-                         "Ray instance)")
-    try:
-        socket.create_connection((host.strip("[]"), int(port)), timeout=timeout).close()
-    except OSError as exc:
-        reason = exc.strerror or type(exc).__name__
-        raise SweepError(f"--ray {shown(address)}: no Ray cluster answers at {host}:{port} ({reason}); start "
-                         "one with `ray start --head`, or give --ray alone for a local instance") from None
-
-
-def _run_ray(todo: list[Run], logs: list[Path | None], address: str | None, done) -> None:
-    check_ray(address)
+    given = address or os.environ.get("RAY_ADDRESS", "")
+    label = f"--ray {shown(address)}" if address else f"--ray (RAY_ADDRESS={shown(given)})"
+    if given and given not in ("auto", "local"):
+        where = re.sub(r"^ray://", "", given, flags=re.IGNORECASE)
+        host, _, port = where.rpartition(":")
+        if not host or not port.isdigit() or not 0 < int(port) < 65536:
+            raise SweepError(f"{label}: expected HOST:PORT, ray://HOST:PORT, auto or local (no address: a "
+                             "local Ray instance)")
+        try:
+            socket.create_connection((host.strip("[]"), int(port)), timeout=timeout).close()
+        except OSError as exc:
+            reason = exc.strerror or type(exc).__name__
+            raise SweepError(f"{label}: no Ray cluster answers at {host}:{port} ({reason}); start one with "
+                             "`ray start --head`, or give --ray alone for a local instance") from None
     import ray
 
-    if not ray.is_initialized():
+    if ray.is_initialized():
+        return
+    try:
         ray.init(address=address or None, include_dashboard=False, log_to_driver=False,
                  ignore_reinit_error=True, runtime_env={"env_vars": {"PYTHONPATH": os.pathsep.join(sys.path)}}
                  if not address else None)
+    except (ConnectionError, RuntimeError, ValueError) as exc:  # e.g. "auto" with no cluster running
+        raise SweepError(f"{label}: cannot connect ({type(exc).__name__}: {short_text(str(exc), 200)})") from None
+
+
+def _run_ray(todo: list[Run], logs: list[Path | None], done) -> None:
+    import ray
+
     remote = ray.remote(_ray_batch)
     cpus = max(1, int(ray.cluster_resources().get("CPU", 1)))
     size = max(1, min(32, len(todo) // (4 * cpus) or 1))
@@ -205,7 +215,7 @@ def run_sweep(sweep: Sweep, out_dir: str | Path, *, jobs: int | None = None, ray
     from telesurg.batch import default_threads
 
     if ray is not False:
-        check_ray(ray or None)
+        connect_ray(ray or None)
     out = prepare_output(sweep, out_dir, spec_text)
     journal = Journal(out)
     finished = journal.read()
@@ -230,7 +240,7 @@ def run_sweep(sweep: Sweep, out_dir: str | Path, *, jobs: int | None = None, ray
     try:
         if todo:
             if ray is not False:
-                _run_ray(todo, logs, ray or None, done)
+                _run_ray(todo, logs, done)
             else:
                 _run_local(todo, logs, jobs, done)
         if sweep.logs == "failed":
