@@ -8,7 +8,6 @@ compiles it instead. Set TELESURG_NO_PRECOMPILE=1 to skip this step.
 """
 
 import importlib.util
-import json
 import os
 import subprocess
 import sys
@@ -31,20 +30,19 @@ def stamp_git_state(build_lib: str) -> None:
     spec = importlib.util.spec_from_file_location("_telesurg_git", os.path.join(here, "telesurg", "_git.py"))
     git = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(git)  # alone: importing telesurg would need its run-time dependencies
-    state = git.git_state(here)
-    if state:
-        with open(os.path.join(build_lib, "telesurg", git.BUILD_GIT_FILE), "w") as f:
-            json.dump(state, f)
+    git.stamp_build(os.path.join(build_lib, "telesurg"), here)
 
 
 class BuildWithNativeEngine(build_py):
     def run(self):
         super().run()
+        if self.editable_mode:  # the package is the checkout: provenance asks git at run time
+            return
         try:
             stamp_git_state(os.path.abspath(self.build_lib))
         except Exception as exc:  # provenance fails soft, as at run time
             print(f"telesurg: the git commit was not recorded ({exc})", file=sys.stderr)
-        if os.environ.get("TELESURG_NO_PRECOMPILE") or self.editable_mode:
+        if os.environ.get("TELESURG_NO_PRECOMPILE"):
             return
         try:
             subprocess.run([sys.executable, "-c", COMPILE, os.path.abspath(self.build_lib)], check=True)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 from pathlib import Path
 
@@ -25,3 +26,15 @@ def git_state(checkout: str | Path) -> dict[str, str]:
     except (OSError, subprocess.SubprocessError):
         return {}
     return {"git_commit": commit, "git_dirty": str(dirty).lower()}
+
+
+def stamp_build(package_dir: str | Path, checkout: str | Path) -> dict[str, str]:
+    """Write the checkout's git state into a built package as BUILD_GIT_FILE (setup.py, at install),
+    or remove an earlier build's when there is none (no git, not a checkout): never a stale commit."""
+    target = Path(package_dir) / BUILD_GIT_FILE
+    state = git_state(checkout)
+    if state:
+        target.write_text(json.dumps(state))
+    else:
+        target.unlink(missing_ok=True)
+    return state

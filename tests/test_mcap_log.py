@@ -214,6 +214,13 @@ def test_the_git_commit_comes_from_the_checkout_or_from_what_the_install_recorde
     if head.returncode == 0 and Path(subprocess.run(["git", "-C", str(root), "rev-parse", "--show-toplevel"],
                                                     capture_output=True, text=True).stdout.strip()) == root:
         assert _git.git_state(root)["git_commit"] == head.stdout.strip()
+        package = tmp_path / "built" / "telesurg"  # what setup.py stamps at install
+        package.mkdir(parents=True)
+        assert _git.stamp_build(package, root)["git_commit"] == head.stdout.strip()
+        assert json.loads((package / _git.BUILD_GIT_FILE).read_text())["git_commit"] == head.stdout.strip()
+        (tmp_path / "plain").mkdir()
+        assert _git.stamp_build(package, tmp_path / "plain") == {}  # no checkout now: no stale commit left
+        assert not (package / _git.BUILD_GIT_FILE).exists()
     assert _git.git_state(tmp_path) == {}  # not a checkout: left out
     recorded = tmp_path / "_build_git.json"
     recorded.write_text('{"git_commit": "abc123", "git_dirty": "false"}')
