@@ -208,8 +208,8 @@ def scenario_of(log: StateLog, path: Path) -> Scenario:
     try:
         return log.scenario()
     except ScenarioError as exc:  # e.g. a user's component that is not importable in this environment
-        raise LogError(f"{path}: the scenario it was run with cannot be rebuilt here: "
-                       f"{short_text(str(exc), 200)}") from None
+        raise LogError(f"{path}: the scenario it was run with cannot be rebuilt here (an import that fails, "
+                       f"or a value this version refuses): {short_text(str(exc), 200)}") from None
     except (KeyError, ValueError, TypeError) as exc:
         raise LogError(f"{path}: no readable scenario metadata ({type(exc).__name__}: "
                        f"{short_text(str(exc), 200)})") from None
