@@ -275,8 +275,14 @@ def _run(args: argparse.Namespace) -> int:
     def joints(values) -> str:
         return "[" + ", ".join(f"{v:.2e}" for v in values) + "]"
 
-    print(f"sync error ({unit}): final {joints(e['final'])}, rms {joints(e['rms'])}, settling time "
-          f"{settling_text(e)}")
+    if "task" in summary:
+        k = summary["task"]
+        print(f"tip tracking: rms {k['tracking_rms_mm']:.3g} mm, peak {k['tracking_peak_mm']:.3g} mm; orientation: "
+              f"rms {k['orientation_rms_deg']:.3g} deg; force feedback error rms {k['feedback_rms']:.3g} N; "
+              f"clutch pressed {k['clutch_count']}x; RCM drift peak {k['rcm_drift_peak_mm']:.2g} mm")
+    else:
+        print(f"sync error ({unit}): final {joints(e['final'])}, rms {joints(e['rms'])}, settling time "
+              f"{settling_text(e)}")
     if "operator" in summary:
         o = summary["operator"]
         print(f"operator: {o['commands']} commands applied, {o['dropped']} dropped"

@@ -41,14 +41,15 @@ MAGIC = 7310573.0  # "telesurg" in no particular encoding: marks userdata as our
  H_P_OPERATOR, H_S_OPERATOR, H_ACCUMULATORS,
  H_TISSUE_BODY, H_CT, H_XFRC_T, H_TISSUE_AXIS,
  H_R_FH, H_R_FE, H_R_SYNC, H_R_HEIGHT, H_R_REMOTE, H_R_AGE_F, H_R_AGE_B, H_R_PENETRATION, H_R_CONTACT,
- H_R_ACTIVE, H_R_TISSUE_POS, H_R_TISSUE_QUAT, H_R_QPOS, H_PAYLOAD) = range(61)
-HEADER = 61
+ H_R_ACTIVE, H_R_TISSUE_POS, H_R_TISSUE_QUAT, H_R_QPOS, H_PAYLOAD,
+ H_TASK, H_MESSAGE, H_ZERO, H_R_TASK, H_TASK_ACC) = range(66)
+HEADER = 66
 
 # -- a side's port: absolute offsets into U, except the counts --------------------------------
 (SIDE_ROLE, SIDE_N, SIDE_DIM, SIDE_LAW, SIDE_ARM, SIDE_WORK, SIDE_LAW_P, SIDE_LAW_S,
  SIDE_Q, SIDE_DQ, SIDE_TAU, SIDE_THETA, SIDE_NTHETA, SIDE_TIP, SIDE_QUAT, SIDE_TIPV, SIDE_FORCE,
- SIDE_OUT, SIDE_HELD, SIDE_SCRATCH, SIDE_USER) = range(21)
-SIDE_FIELDS = 21
+ SIDE_OUT, SIDE_HELD, SIDE_SCRATCH, SIDE_USER, SIDE_TASK) = range(22)
+SIDE_FIELDS = 22
 MASTER, SLAVE = 0.0, 1.0
 
 # Run status (H_STATUS) and why a run diverged (H_REASON)
@@ -63,9 +64,18 @@ EVENT_CONTACT_LOST, EVENT_CONTACT_MADE = 0.0, 1.0
 R_STEP, R_T = 0, 1
 
 
-def payload_width(n: int, dim: int) -> int:
-    """What a channel packet carries: the sender's message (2 n), its q (n) and its tip (dim)."""
-    return 3 * n + dim
+def message_width(n: int, task: bool = False) -> int:
+    """A law's message: 2 n floats in joint space; the task-space port's (telesurg.control.task) else."""
+    if task:
+        from telesurg.control.task import MESSAGE
+
+        return MESSAGE
+    return 2 * n
+
+
+def payload_width(n: int, dim: int, task: bool = False) -> int:
+    """What a channel packet carries: the sender's message, the master's q (n) and its tip (dim)."""
+    return message_width(n, task) + n + dim
 
 
 def scratch_size(n: int, p: int) -> int:
@@ -98,6 +108,7 @@ class RowLayout:
     theta: tuple[int, int]  # parameters logged per side (the law's estimate)
     quaternion: tuple[bool, bool]  # whether each tip's orientation is logged
     nq: int
+    task: bool = False  # a task-space law: the task block, and sync_error is the tip's tracking error (3)
     offsets: dict[str, int] = field(default_factory=dict)
     widths: dict[str, int] = field(default_factory=dict)
 
@@ -117,19 +128,25 @@ class RowLayout:
 
 
 def row_layout(n: tuple[int, int], dim: tuple[int, int], theta: tuple[int, int], quaternion: tuple[bool, bool],
-               nq: int) -> RowLayout:
-    """The row for arms of n joints and task dimension dim, laws logging theta parameters, nq positions."""
+               nq: int, task: bool = False) -> RowLayout:
+    """The row for arms of n joints and task dimension dim, laws logging theta parameters, nq positions;
+    ``task``: a task-space law's block (telesurg.control.task.ROW_FIELDS) after the others."""
     fields: list[tuple[str, int]] = [("step", 1), ("t", 1)]
     for i, side in enumerate(("master", "slave")):
         fields += [(f"{side}.q", n[i]), (f"{side}.dq", n[i]), (f"{side}.tau", n[i]),
                    (f"{side}.theta_hat", theta[i]), (f"{side}.tip", dim[i])]
-    fields += [("operator_force", dim[0]), ("tissue_force", dim[1]), ("sync_error", n[1]), ("height", 1),
+    fields += [("operator_force", dim[0]), ("tissue_force", dim[1]), ("sync_error", dim[1] if task else n[1]),
+               ("height", 1),
                ("remote_tip", dim[0]), ("forward_age", 1), ("backward_age", 1), ("penetration", 1),
                ("in_contact", 1), ("active_force", 1), ("tissue_position", 3), ("tissue_quaternion", 4)]
     for i, side in enumerate(("master", "slave")):
         if quaternion[i]:
             fields.append((f"{side}.tip_quaternion", 4))
-    layout = RowLayout(n, dim, theta, quaternion, nq)
+    if task:
+        from telesurg.control.task import ROW_FIELDS
+
+        fields += [(f"task.{name}", width) for name, width in ROW_FIELDS]
+    layout = RowLayout(n, dim, theta, quaternion, nq, task)
     at = 0
     for name, width in fields:
         layout.offsets[name] = at

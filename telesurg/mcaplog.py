@@ -24,6 +24,7 @@ from mcap.exceptions import McapError
 from mcap.records import Attachment, Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 
+from telesurg.control.task import ROW_FIELDS as TASK_ROW_FIELDS
 from telesurg.engine.rows import PoseEncoder, StateEncoder
 from telesurg.layout import RowLayout, row_layout
 from telesurg.provenance import provenance, scenario_hash
@@ -70,7 +71,7 @@ def _arm_schema(n: int, dim: int, theta: int, quaternion: bool) -> dict[str, Any
 def state_schema(row: RowLayout) -> dict[str, Any]:
     """telesurg.State for a run's row: every array as long as the arms and the law make it."""
     (n_m, n_s), (dim_m, dim_s), (th_m, th_s), (quat_m, quat_s) = row.n, row.dim, row.theta, row.quaternion
-    return {
+    schema = {
         "$schema": "https://json-schema.org/draft/2020-12/schema",
         "title": STATE_SCHEMA_NAME,
         "type": "object",
@@ -90,6 +91,31 @@ def state_schema(row: RowLayout) -> dict[str, Any]:
         "required": ["t", "master", "slave", "operator_force", "tissue_force", "sync_error", "forward_age",
                      "backward_age", "active_force"],
     }
+    if row.task:
+        schema["properties"]["sync_error"] = _vec(3, "the slave tip's tracking error p* - p_s, world axes, m")
+        schema["properties"]["task"] = TASK_SCHEMA
+        schema["required"].append("task")
+    return schema
+
+
+_TASK_FIELDS = {
+    "target": "p*, the slave tip's target from the dVRK mapping, from the slave's mount, m",
+    "target_quaternion": "R*, the target orientation, w x y z",
+    "orientation_error": "the angle of R_s^T R*, rad",
+    "feedback_force": "F_m, the force the master renders at its tip, master frame, N",
+    "feedback_error": "F_m + k_f R^T F_e (F_e as the master holds it), N",
+    "clutch": "the pedal at the master, 1 pressed",
+    "held_clutch": "the pedal in the master sample the slave holds",
+    "jaw_target": "q_jaw* = k_g x the held gripper angle, rad",
+    "rcm_drift": "distance of the remote centre of motion from the instrument shaft, m",
+    "operator_torque": "tau_h, the hand's torque on the handle, N m",
+}
+TASK_SCHEMA = {
+    "type": "object",
+    "description": "task-space teleoperation (docs/MODELS.md section 8)",
+    "properties": {name: ({"type": "number", "description": doc} if width == 1 else _vec(width, doc))
+                   for (name, width), doc in zip(TASK_ROW_FIELDS, _TASK_FIELDS.values())},
+}
 
 
 #: telesurg.State of the paper's arms and law (planar2 both sides, theta_hat of 3): what most logs carry.

@@ -22,9 +22,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
+import numpy as np
+
 from telesurg.config import ConfigError, Gain, build, name_shown, plain, shown, spec, to_dict
 from telesurg.config import reference_rows as config_rows
-from telesurg.control import LAWS
+from telesurg.control import LAWS, TASK_LAWS
 from telesurg.network.config import ChannelConfig, apply_preset, embed_traces
 from telesurg.tissue import TISSUES
 
@@ -132,9 +134,13 @@ class OperatorConfig:
         (1.0, 1.0), "", min_length=2,
         doc="sinusoid: d, multiplies each Cartesian component: [horizontal, vertical], or [x, y, z] (MJCF arms)")
     waypoints: tuple[tuple[float, ...], ...] = spec(
-        (), "s, m, m", row_widths=(3, 4),
+        (), "s, m, m", row_widths=(3, 4, 7),
         doc="waypoints: [[t, dx, dy], ...] tip targets relative to the start (horizontal, vertical), or "
-            "[[t, dx, dy, dz], ...] in world axes (MJCF arms); first t = 0")
+            "[[t, dx, dy, dz], ...] in world axes (MJCF arms), or [[t, dx, dy, dz, rx, ry, rz], ...] with the "
+            "handle's orientation as an axis-angle (rad) from its start (task-space laws); first t = 0")
+    rotational_stiffness: float = spec(0.02, "N m/rad", ge=0.0, le=1e4,
+                                       doc="K_r: task-space laws, the hand's hold on the handle's orientation")
+    rotational_damping: float = spec(0.0005, "N m s/rad", ge=0.0, le=1e4, doc="B_r: task-space laws")
     custom: Mapping[str, Any] = spec({}, doc="[operator.custom]: parameters of an imported operator")
 
 
@@ -196,6 +202,64 @@ ControllerConfig = with_model_tables(_Controller, LAWS, "controller", "parameter
 TissueConfig = with_model_tables(_Tissue, TISSUES, "tissue", "parameters of an imported tissue")
 
 
+def _rotation(key: str, value: Any) -> None:
+    matrix = np.asarray(value, dtype=float)
+    if matrix.shape != (3, 3):
+        raise ConfigError(f"{key} = {shown(value)}: expected a 3 x 3 rotation matrix, three rows of three")
+    error = float(np.abs(matrix @ matrix.T - np.eye(3)).max())
+    if not np.all(np.isfinite(matrix)) or error > 1e-6 or np.linalg.det(matrix) < 0.0:
+        raise ConfigError(f"{key} = {shown(value)}: not a rotation (R R^T = I to 1e-6 and det R = +1 are "
+                          f"needed; |R R^T - I| = {error:.3g}" + (", det R = -1" if np.linalg.det(matrix) < 0 else "")
+                          + ")")
+
+
+def _intervals(key: str, value: Any) -> None:
+    previous = -math.inf
+    for i, (t0, t1) in enumerate(value):
+        if not (math.isfinite(t0) and math.isfinite(t1)) or t0 < 0.0 or not t1 > t0:
+            raise ConfigError(f"{key}[{i}] = {shown([t0, t1])}: an interval [t0, t1] needs 0 <= t0 < t1, finite (s)")
+        if t0 < previous:
+            raise ConfigError(f"{key}[{i}] = {shown([t0, t1])}: intervals must be sorted and must not overlap "
+                              f"(the one before ends at {previous!r} s)")
+        previous = t1
+
+
+def _rows_in_time(key: str, value: Any) -> None:
+    for i in range(1, len(value)):
+        if not value[i][0] > value[i - 1][0]:
+            raise ConfigError(f"{key}[{i}] = {shown(list(value[i]))}: times must increase (after "
+                              f"{value[i - 1][0]!r} s)")
+
+
+Orientation = Literal["absolute", "relative"]
+
+
+@dataclass(frozen=True)
+class TeleopConfig:
+    """The surgeon's console to the instrument: the dVRK mapping of the task-space laws (MODELS.md 8)."""
+
+    registration: tuple[tuple[float, ...], ...] = spec(
+        ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)), "", row_widths=(3,), check=_rotation,
+        doc="R: the master's frame into the slave's (rows); identity: both mounted upright, z up, the field seen "
+            "with the console's axes")
+    scale: float = spec(0.2, "", gt=0.0, le=100.0, doc="s: motion scaling, p_s* = a_s + s R (p_m - a_m)")
+    orientation: Orientation = spec("absolute", doc="absolute: R_s* = R R_m R_align, R_align fixed at start; "
+                                                    "relative: re-aligned at each clutch release")
+    clutch: tuple[tuple[float, ...], ...] = spec((), "s", row_widths=(2,), check=_intervals,
+                                                  doc="[[t0, t1], ...]: the pedal pressed for t0 <= t < t1")
+    force_feedback: bool = spec(True, doc="the master renders F_m (false: none, as on the clinical da Vinci)")
+    force_scale: float | None = spec(None, "", ge=0.0, le=1e4, doc="k_f in F_m = -k_f R^T F_e; default 1/scale")
+    gripper_scale: float = spec(1.0, "", ge=-100.0, le=100.0, doc="k_g: q_jaw* = k_g x the gripper angle")
+    gripper_joint: str = spec("gripper", doc="the master joint whose angle is sent (none if absent)")
+    jaw_joint: str = spec("jaw", doc="the slave joint it drives (none if absent)")
+    grip: tuple[tuple[float, ...], ...] = spec((), "s, rad", row_widths=(2,), check=_rows_in_time,
+                                                doc="[[t, angle], ...]: the hand's grip, minimum-jerk; []: home")
+
+    @property
+    def resolved_force_scale(self) -> float:
+        return 1.0 / self.scale if self.force_scale is None else self.force_scale
+
+
 @dataclass(frozen=True)
 class MetricsConfig:
     force_limit: float = spec(1.0, "N", gt=0.0, doc="tissue force above which time is counted")
@@ -210,7 +274,13 @@ class Scenario:
     slave: ArmConfig = ArmConfig(q0=(-0.2, 0.5))
     operator: OperatorConfig = OperatorConfig()
     tissue: TissueConfig = TissueConfig()
+    teleop: TeleopConfig = TeleopConfig()
     metrics: MetricsConfig = MetricsConfig()
+
+    @property
+    def task_space(self) -> bool:
+        """A task-space law: the arms are coupled at their tips (MODELS.md 8)."""
+        return self.controller.law in TASK_LAWS
 
     @property
     def steps(self) -> int:
@@ -485,11 +555,14 @@ def _arm_choice(side: str, values: Any, base: ArmConfig) -> _ArmChoice:
 def _check_arms(s: Scenario, arms: dict[str, _ArmChoice]) -> None:
     """Arms and the keys sized by them agree: n, q0 in range, gains, theta_hat0, the task space."""
     m, sl = arms["master"], arms["slave"]
-    if m.planar != sl.planar or m.n != sl.n:
+    if s.task_space:
+        _check_task_space(s, arms)
+    elif m.planar != sl.planar or m.n != sl.n:
         raise ScenarioError(
             f"master.arm = {shown(m.name)} ({m.n} joints) and slave.arm = {shown(sl.name)} ({sl.n} joints): "
             f"controller.law = {shown(s.controller.law)} couples the arms joint to joint, so both need the same "
-            "number of joints (and planar2 pairs only with planar2)")
+            "number of joints (and planar2 pairs only with planar2); a task-space law (task_pf, task_pp, task_wave) "
+            "couples their tips instead")
     for side in SIDES:
         arm, config = arms[side], getattr(s, side)
         for i, (value, (low, high)) in enumerate(zip(config.q0, arm.ranges)):
@@ -498,7 +571,8 @@ def _check_arms(s: Scenario, arms: dict[str, _ArmChoice]) -> None:
                                     f"range is [{low:g}, {high:g}]")
     n = m.n
     c = s.controller
-    for table, config in (("", c), ("pd.", c.pd), ("passive_pd.", c.passive_pd), ("wave.", c.wave)):
+    joint_tables = () if s.task_space else (("", c), ("pd.", c.pd), ("passive_pd.", c.passive_pd), ("wave.", c.wave))
+    for table, config in joint_tables:
         for f in dataclasses.fields(config):
             value = getattr(config, f.name)
             if isinstance(value, tuple) and f.name != "theta_hat0" and len(value) != n:
@@ -518,6 +592,10 @@ def _check_arms(s: Scenario, arms: dict[str, _ArmChoice]) -> None:
     if len(o.intent_direction) not in ((2,) if m.planar else (2, 3)):
         raise ScenarioError(f"operator.intent_direction = {shown(list(o.intent_direction))}: expected 2 "
                             "numbers (horizontal, vertical)" + ("" if m.planar else ", or 3 (x, y, z)"))
+    if o.waypoints and len(o.waypoints[0]) == 7 and not s.task_space:
+        raise ScenarioError(f"operator.waypoints[0] = {shown(list(o.waypoints[0]))}: 7-column rows carry the "
+                            "handle's orientation, which only task-space laws (task_pf, task_pp, task_wave) use: "
+                            "[t, dx, dy, dz]")
     if o.waypoints and len(o.waypoints[0]) == 4 and dim == 2:
         raise ScenarioError(f"operator.waypoints[0] = {shown(list(o.waypoints[0]))}: planar2 moves in its plane: "
                             "[t, dx, dy] rows")
@@ -533,6 +611,21 @@ def _check_arms(s: Scenario, arms: dict[str, _ArmChoice]) -> None:
                                 "for MJCF arms")
     elif math.hypot(*t.normal) < 1e-9:
         raise ScenarioError(f"tissue.normal = {shown(list(t.normal))}: must not be zero")
+
+
+def _check_task_space(s: Scenario, arms: dict[str, _ArmChoice]) -> None:
+    """A task-space law needs two MJCF arms with a tip site in space (checked by the arm file's reader)."""
+    for side in SIDES:
+        if arms[side].planar:
+            raise ScenarioError(f"{side}.arm = \"planar2\": controller.law = {shown(s.controller.law)} couples the "
+                                "tips in space, so it needs MJCF arms with a `tip` site (psm, mtm, panda, or a file)")
+    c = s.channel
+    if s.controller.law == "task_wave":
+        for direction in ("forward", "backward"):
+            if not c.trace_ms(direction) and s.delay_steps(direction) < 1:
+                raise ScenarioError(
+                    f"channel.{direction}_delay = {getattr(c, f'{direction}_delay')!r}: controller.law = "
+                    "\"task_wave\" needs at least one timestep each way (a zero delay is an algebraic loop)")
 
 
 def scenario_from_dict(data: Mapping[str, Any]) -> Scenario:

@@ -84,6 +84,9 @@ def run_summary(scenario, *, status: str, message: str, steps: int, wall_seconds
         counters["mean_age"] = age_sum * dt / samples if samples else None
         counters["max_age"] = age_max * dt
         network[direction] = counters
+    task = _task(scenario, a, joints) if scenario.task_space else None
+    if task is not None:
+        e["definition"] = TRACKING_DEFINITION
     margin = None
     if law in LAWS:
         module = LAWS[law]
@@ -105,5 +108,45 @@ def run_summary(scenario, *, status: str, message: str, steps: int, wall_seconds
         "energy": energy,
         "network": network,
         "controller": {"law": law, "margin": margin},
+        **({"task": task} if task is not None else {}),
         "files": files,
     }
+
+
+TRACKING_DEFINITION = ("p* - p_s, m, per world axis: the slave tip's error against its target from the dVRK "
+                       "mapping of the master sample it holds (MODELS.md 8)")
+
+
+def _task(scenario, a: list[float], joints: int) -> dict | None:
+    """summary.json "task" (MODELS.md 8) from the task accumulators after the metrics'."""
+    from telesurg.control import task as T
+
+    at = M.ARRAYS + 3 * joints + int(a[M.THETA_COUNT_M]) + int(a[M.THETA_COUNT_S])
+    t = a[at:at + T.ACCUMULATORS]
+    if len(t) < T.ACCUMULATORS:
+        return None
+    n = t[T.A_N]
+    has = n > 0
+    rms = (lambda v: math.sqrt(v / n)) if has else (lambda v: None)
+    law = scenario.controller.law
+    k_f = scenario.teleop.scale if law == "task_wave" else scenario.teleop.resolved_force_scale
+    return {
+        "tracking_rms_mm": _mm(rms(t[T.A_TRACK_SQ])),
+        "tracking_peak_mm": 1e3 * t[T.A_TRACK_PEAK] if has else None,
+        "orientation_rms_deg": _deg(rms(t[T.A_ORI_SQ])),
+        "orientation_peak_deg": math.degrees(t[T.A_ORI_PEAK]) if has else None,
+        "feedback_rms": rms(t[T.A_FB_SQ]),
+        "feedback_peak": t[T.A_FB_PEAK] if has else None,
+        "force_scale": k_f,
+        "clutch_count": int(a[at + T.ACCUMULATORS]) if len(a) > at + T.ACCUMULATORS else 0,
+        "rcm_drift_peak_mm": 1e3 * t[T.A_RCM_PEAK] if has else None,
+        "scale": scenario.teleop.scale,
+    }
+
+
+def _mm(value: float | None) -> float | None:
+    return None if value is None else 1e3 * value
+
+
+def _deg(value: float | None) -> float | None:
+    return None if value is None else math.degrees(value)

@@ -86,6 +86,15 @@ def apply_tip_force(P, p, xfrc, Q, f):
 
 
 @kernel
+def apply_tip_torque(P, p, xfrc, Q, f):
+    """The torque Q[f:f+3] (N m, world axes) on a chain arm's tip frame, held like the force."""
+    b = 6 * int(P[p + chain.TIP_FRAME])
+    xfrc[b + 3] = Q[f]
+    xfrc[b + 4] = Q[f + 1]
+    xfrc[b + 5] = Q[f + 2]
+
+
+@kernel
 def clear_tip_force(P, p, xfrc):
     b = 6 * int(P[p + chain.TIP_FRAME])
     for i in range(6):

@@ -11,20 +11,23 @@ from __future__ import annotations
 
 from telesurg.control.base import Packed, SideContext
 from telesurg.kernel import check_codes, discover, dispatch
-from telesurg.layout import SIDE_N, SIDE_OUT, SIDE_TAU
+from telesurg.layout import H_MESSAGE, SIDE_N, SIDE_OUT, SIDE_TAU
 
 #: Every law file of this folder (one per law: NAME, CODE, Config, pack, message, torque, margin), by name.
-LAWS = discover(__name__, __path__, ("message", "torque", "pack", "margin"), infrastructure=("base",))
+LAWS = discover(__name__, __path__, ("message", "torque", "pack", "margin"), infrastructure=("base", "task"))
 check_codes("controller.law", LAWS)
 
-__all__ = ["LAWS", "Packed", "SideContext", "law_message", "law_torque"]
+#: The laws that couple the arms' tips (MODELS.md 8) rather than their joints.
+TASK_LAWS = frozenset(name for name, law in LAWS.items() if getattr(law, "TASK_SPACE", False))
+
+__all__ = ["LAWS", "TASK_LAWS", "Packed", "SideContext", "law_message", "law_torque"]
 
 # -- the native dispatch: a law's CODE to its kernels (a CODE with no law: NaN, so the run stops) ------
 law_message = dispatch("law_message", LAWS, "message", "U, port", """
 out = int(U[port + SIDE_OUT])
-for j in range(2 * int(U[port + SIDE_N])):
+for j in range(int(U[H_MESSAGE])):
     U[out + j] = NAN
-""", {"SIDE_OUT": SIDE_OUT, "SIDE_N": SIDE_N})
+""", {"SIDE_OUT": SIDE_OUT, "H_MESSAGE": H_MESSAGE})
 law_torque = dispatch("law_torque", LAWS, "torque", "U, port, xpos, xmat", """
 tau = int(U[port + SIDE_TAU])
 for j in range(int(U[port + SIDE_N])):

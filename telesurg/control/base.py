@@ -22,7 +22,7 @@ Every law runs on any arm: ``n`` joints from the port, gravity from the arm's ow
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 from telesurg.arms import kernels as arm_kernels
 from telesurg.kernel import Packed, kernel
@@ -52,6 +52,15 @@ class SideContext:
     arm: str = "planar2"
     n: int = 2
     home: tuple[float, ...] = (0.0, 0.0)  # the arm file's home keyframe (planar2: zeros)
+    joint_names: tuple[str, ...] = ()
+    teleop: Any = None  # the scenario's [teleop] table (task-space laws)
+    rotational_stiffness: float = 0.0  # the hand on the handle (task-space laws, master): K_r, B_r
+    rotational_damping: float = 0.0
+    hand_rotation: tuple[tuple[float, ...], ...] = ()  # rows [t, rx, ry, rz] of the 7-column waypoints
+
+    def joint_index(self, name: str) -> int:
+        """The arm's joint called ``name``, or -1."""
+        return self.joint_names.index(name) if name in self.joint_names else -1
 
     @property
     def g_over_l1(self) -> float:

@@ -10,6 +10,7 @@ from numba import cfunc, types
 
 from telesurg.engine.mjdata import (
     D_CTRL,
+    D_M,
     D_QPOS,
     D_QVEL,
     D_SITE_XMAT,
@@ -53,4 +54,4 @@ def control(m, d):
                  load_f64_pointer(d, D_CTRL), load_f64_pointer(d, D_XFRC), load_f64_pointer(d, D_XPOS),
                  load_f64_pointer(d, D_XQUAT), load_f64_pointer(d, D_XMAT), load_f64_pointer(d, D_XAXIS),
                  load_f64_pointer(d, D_XANCHOR), load_f64_pointer(d, D_SITE_XPOS), load_f64_pointer(d, D_SITE_XMAT),
-                 warnings)
+                 load_f64_pointer(d, D_M), warnings)

@@ -20,7 +20,8 @@ from telesurg import metrics, motion, operator
 from telesurg.arms import chain
 from telesurg.arms import kernels as arm_kernels
 from telesurg.arms.binding import ArmBinding, bind
-from telesurg.control import LAWS, Packed, SideContext
+from telesurg.control import LAWS, TASK_LAWS, Packed, SideContext
+from telesurg.control import task as task_space
 from telesurg.network import channel
 from telesurg.network.plan import DirectionPlan, plan_direction
 from telesurg.tissue import TISSUES, contact
@@ -37,10 +38,14 @@ def side_context(scenario, side: str, arms: tuple[ArmBinding, ArmBinding] | None
     """What one side's law is packed from: its arm, gravity, the delays (``arms``: :func:`bound_arms`)."""
     arms = arms or bound_arms(scenario)
     arm, master = arms[SIDES.index(side)], arms[0]
+    o = scenario.operator
+    rotation = tuple((row[0], *row[4:7]) for row in o.waypoints if len(row) == 7) if o.intent == "waypoints" else ()
     return SideContext(side, scenario.simulation.timestep, scenario.simulation.gravity, arm.l1, arm.l2,
                        arm.true_theta, arm.theta_hat0(scenario.controller), master.q0,
                        scenario.channel.forward_delay, scenario.channel.backward_delay, arm.name, arm.n,
-                       (0.0,) * arm.n if arm.planar else tuple(arm.file.home))
+                       (0.0,) * arm.n if arm.planar else tuple(arm.file.home),
+                       () if arm.planar else tuple(arm.file.joint_names), scenario.teleop,
+                       o.rotational_stiffness, o.rotational_damping, rotation)
 
 
 @dataclass(frozen=True)
@@ -61,10 +66,15 @@ class Packs:
     sides: tuple[SideContext, SideContext]
     arms: tuple[ArmBinding, ArmBinding]
     theta: tuple[int, int]  # parameters each side's law logs
+    task: bool = False  # a task-space law (MODELS.md 8)
 
     @property
     def payload(self) -> int:
-        return L.payload_width(self.arms[0].n, self.arms[0].dim)
+        return L.payload_width(self.arms[0].n, self.arms[0].dim, self.task)
+
+    @property
+    def message(self) -> int:
+        return L.message_width(self.arms[0].n, self.task)
 
 
 def pack_tissue(scenario, planar: bool | None = None) -> Packed:
@@ -118,7 +128,8 @@ def pack(scenario, theta_counts: tuple[int, int] | None = None) -> Packs:
         theta_counts = tuple(law.theta_logged(c) if law is not None else 0 for c in sides)
     builtin_channel = scenario.channel.model == "packets"
     minimum = law.MIN_DELAY_STEPS if law is not None else 0
-    width = L.payload_width(arms[0].n, arms[0].dim)
+    task = law_name in TASK_LAWS
+    width = L.payload_width(arms[0].n, arms[0].dim, task)
     t = scenario.tissue
     chosen_motion = motion.MOTIONS[t.motion]
     op = None
@@ -137,10 +148,12 @@ def pack(scenario, theta_counts: tuple[int, int] | None = None) -> Packs:
         motion_code=chosen_motion.CODE,
         motion=chosen_motion.pack(t),
         operator=op,
-        accumulators=metrics.initial_accumulators(scenario.metrics.force_limit, arms[1].n, *theta_counts),
+        accumulators=metrics.initial_accumulators(scenario.metrics.force_limit, 3 if task else arms[1].n,
+                                                  *theta_counts),
         sides=sides,
         arms=arms,
         theta=tuple(theta_counts),
+        task=task,
     )
 
 
@@ -210,7 +223,8 @@ def lay_out(scenario, packs: Packs, row_capacity: int, event_capacity: int, quan
     n_m, n_s = packs.arms[0].n, packs.arms[1].n
     dims = (packs.arms[0].dim, packs.arms[1].dim)
     nq = n_m + n_s + 1  # both arms' hinges and slides, then the tissue's slide (models/scene.xml)
-    row = L.row_layout((n_m, n_s), dims, packs.theta, (not packs.arms[0].planar, not packs.arms[1].planar), nq)
+    row = L.row_layout((n_m, n_s), dims, packs.theta, (not packs.arms[0].planar, not packs.arms[1].planar), nq,
+                       packs.task)
     mem = Memory(L.HEADER)
     at: dict[str, int] = {}
     at["side_master"] = mem.reserve(L.SIDE_FIELDS)
@@ -248,6 +262,7 @@ def lay_out(scenario, packs: Packs, row_capacity: int, event_capacity: int, quan
     at["s_tissue"] = mem.block(tissue.state)
     at["s_operator"] = mem.block(op.state)
     at["accumulators"] = mem.block(packs.accumulators)
+    at["task_accumulators"] = mem.reserve(task_space.ACCUMULATORS if packs.task else 0)
     at["row"] = mem.reserve(row.width)
     for i, side in enumerate(SIDES):
         arm = packs.arms[i]
@@ -256,6 +271,7 @@ def lay_out(scenario, packs: Packs, row_capacity: int, event_capacity: int, quan
         at[f"out_{side}"] = mem.reserve(width)
         at[f"scratch_{side}"] = mem.reserve(L.scratch_size(arm.n, len(packs.sides[i].true_theta)))
         at[f"work_{side}"] = mem.reserve(chain.workspace_size(arm.n))
+        at[f"task_{side}"] = mem.reserve(task_space.workspace_size(arm.n) if packs.task else 0)
     size = mem.size - state
     image = mem.reserve(size)
     rows = mem.reserve(row_capacity * row.width)
@@ -286,6 +302,9 @@ def lay_out(scenario, packs: Packs, row_capacity: int, event_capacity: int, quan
         L.H_R_CONTACT: r + o["in_contact"], L.H_R_ACTIVE: r + o["active_force"],
         L.H_R_TISSUE_POS: r + o["tissue_position"], L.H_R_TISSUE_QUAT: r + o["tissue_quaternion"],
         L.H_R_QPOS: r + o["qpos"], L.H_PAYLOAD: width,
+        L.H_TASK: float(packs.task), L.H_MESSAGE: packs.message,
+        L.H_ZERO: task_space.ZERO_WAVE if packs.task else 2 * n_m,
+        L.H_R_TASK: r + o["task.target"] if packs.task else -1.0, L.H_TASK_ACC: at["task_accumulators"],
     }
     for index, value in header.items():
         h[index] = float(value)
@@ -303,6 +322,7 @@ def lay_out(scenario, packs: Packs, row_capacity: int, event_capacity: int, quan
             L.SIDE_QUAT: r + fields.quat if fields.quat >= 0 else -1.0, L.SIDE_TIPV: at[f"tipv_{side}"],
             L.SIDE_FORCE: at[f"force_{side}"], L.SIDE_OUT: at[f"out_{side}"], L.SIDE_HELD: held,
             L.SIDE_SCRATCH: at[f"scratch_{side}"], L.SIDE_USER: float(user_law),
+            L.SIDE_TASK: at[f"task_{side}"] if packs.task else -1.0,
         }
         for index, value in port.items():
             h[s + index] = float(value)
@@ -325,11 +345,41 @@ def fill(buffer: Buffer, plant) -> None:
         if len(block) != size:
             raise RuntimeError(f"the {side} arm's block has {len(block)} entries in the scene, {size} in its file")
         h[start:start + size] = block
+    if h[L.H_TASK] != 0.0:
+        for side in SIDES:
+            fill_task_workspace(h, at[f"task_{side}"], plant, side)
     h[L.H_TISSUE_BODY] = float(plant.tissue_body)
     h[L.H_CT] = float(plant.tissue_ctrl)
     h[L.H_XFRC_T] = float(6 * plant.tissue_body)
     state, size, image = int(h[L.H_STATE]), int(h[L.H_STATE_SIZE]), int(h[L.H_IMAGE])
     h[image:image + size] = h[state:state + size]
+
+
+def fill_task_workspace(h: np.ndarray, at: int, plant, side: str) -> None:
+    """A task-space side's constants from the compiled scene: the rcm site and the shaft's slide joint,
+    the tip chain's joints, and where each entry of its mass matrix sits in MuJoCo's ``mjData.M`` (the
+    lower triangle in compressed rows: M_rowadr, M_rownnz, M_colind)."""
+    model, s = plant.model, plant.arm(side).structure
+    n = s.n
+    on_chain = [0.0] * n
+    j = s.tip_dof
+    while j >= 0:
+        on_chain[j] = 1.0
+        j = s.parent[j]
+    shaft = next((s.joint_ids[j] for j in range(n) if on_chain[j] and s.kinds[j] != chain.HINGE), -1)
+    h[at + task_space.W_RCM] = float(s.rcm_site)
+    h[at + task_space.W_SHAFT] = float(shaft if s.rcm_site >= 0 else -1)
+    h[at + task_space.W_CHAIN:at + task_space.W_CHAIN + n] = on_chain
+    index = np.full((n, n), -1.0)
+    for a, dof_a in enumerate(s.dofs):
+        for b, dof_b in enumerate(s.dofs):
+            row, col = max(dof_a, dof_b), min(dof_a, dof_b)
+            start = int(model.M_rowadr[row])
+            columns = model.M_colind[start:start + int(model.M_rownnz[row])]
+            hit = np.flatnonzero(columns == col)
+            index[a, b] = float(start + hit[0]) if hit.size else -1.0
+    m = at + task_space.W_CHAIN + 7 * n + n * n
+    h[m:m + n * n] = index.ravel()
 
 
 def without_draws(packs: Packs) -> Packs:

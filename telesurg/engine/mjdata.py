@@ -87,13 +87,14 @@ D_XANCHOR = _DATA["xanchor"]
 D_SITE_XPOS = _DATA["site_xpos"]
 D_SITE_XMAT = _DATA["site_xmat"]
 D_USERDATA = _DATA["userdata"]
+D_M = _DATA["M"]  # the mass matrix, MuJoCo's compressed lower triangle (M_rowadr, M_colind)
 D_WARNING = _DATA["warning"]
 M_NUSERDATA = _MODEL["nuserdata"]
 
 #: The pointer fields the callback reads, checked by verify().
 POINTERS = {"qpos": D_QPOS, "qvel": D_QVEL, "ctrl": D_CTRL, "xfrc_applied": D_XFRC, "xpos": D_XPOS,
             "xquat": D_XQUAT, "xmat": D_XMAT, "xaxis": D_XAXIS, "xanchor": D_XANCHOR, "site_xpos": D_SITE_XPOS,
-            "site_xmat": D_SITE_XMAT, "userdata": D_USERDATA}
+            "site_xmat": D_SITE_XMAT, "M": D_M, "userdata": D_USERDATA}
 
 
 def verify(model: mujoco.MjModel, data: mujoco.MjData) -> None:

@@ -222,7 +222,7 @@ class ClosedLoop:
         try:
             control_call(self.U, data.time, self._qpos, self._qvel, self._ctrl, self._xfrc, self._xpos,
                          self._xquat, self._xmat, self._xaxis, self._xanchor, self._site_xpos, self._site_xmat,
-                         1 if self._warnings.any() else 0)
+                         self._qM, 1 if self._warnings.any() else 0)
         except BaseException as exc:  # re-raised by step(): exceptions must not cross C
             self.error = exc
             self.U[L.H_STATUS] = L.FAILED
@@ -234,6 +234,7 @@ class ClosedLoop:
         self._xfrc, self._xpos, self._xquat = flat(data.xfrc_applied), flat(data.xpos), flat(data.xquat)
         self._xmat, self._xaxis, self._xanchor = flat(data.xmat), flat(data.xaxis), flat(data.xanchor)
         self._site_xpos, self._site_xmat = flat(data.site_xpos), flat(data.site_xmat)
+        self._qM = flat(data.M)
         self._warnings = data.warning.number
 
     # -- a user's components ---------------------------------------------------------------------

@@ -78,7 +78,15 @@ class BufferRun:
         return np.asarray(self.U[at:at + size], dtype=float)
 
     def accumulators(self) -> np.ndarray:
-        return self._block("accumulators", len(self.packs.accumulators))
+        """summary.json's numbers (telesurg.metrics); a task-space run's (telesurg.control.task) after
+        them, then the master's clutch presses."""
+        base = self._block("accumulators", len(self.packs.accumulators))
+        if not self.packs.task:
+            return base
+        from telesurg.control import task
+
+        presses = self.U[self.blocks["s_master"] + task.S_PRESSES]
+        return np.concatenate([base, self._block("task_accumulators", task.ACCUMULATORS), [presses]])
 
     def channel_states(self) -> tuple[np.ndarray, np.ndarray] | None:
         if self.packs.forward is None:

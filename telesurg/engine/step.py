@@ -29,7 +29,7 @@ from __future__ import annotations
 
 from telesurg import metrics
 from telesurg.arms import kernels as arm
-from telesurg.control import law_message, law_torque
+from telesurg.control import law_message, law_torque, task
 from telesurg.engine.checks import sample_out_of_bounds, torques_in_bounds
 from telesurg.engine.hooks import (
     STAGE_MESSAGE,
@@ -58,6 +58,7 @@ from telesurg.layout import (
     H_LAST_STEP,
     H_LOG_EVERY,
     H_MASTER,
+    H_MESSAGE,
     H_MOTION,
     H_NQ,
     H_P_BACKWARD,
@@ -77,6 +78,7 @@ from telesurg.layout import (
     H_R_QPOS,
     H_R_REMOTE,
     H_R_SYNC,
+    H_R_TASK,
     H_R_TISSUE_POS,
     H_R_TISSUE_QUAT,
     H_REASON,
@@ -95,6 +97,8 @@ from telesurg.layout import (
     H_STATE_SIZE,
     H_STATUS,
     H_STEP,
+    H_TASK,
+    H_TASK_ACC,
     H_TISSUE_AXIS,
     H_TISSUE_BODY,
     H_UNILATERAL,
@@ -103,6 +107,7 @@ from telesurg.layout import (
     H_USER_TISSUE,
     H_WAVE,
     H_XFRC_T,
+    H_ZERO,
     R_STEP,
     R_T,
     REASON_NONFINITE,
@@ -121,6 +126,7 @@ from telesurg.layout import (
     SIDE_Q,
     SIDE_QUAT,
     SIDE_ROLE,
+    SIDE_TASK,
     SIDE_TAU,
     SIDE_THETA,
     SIDE_TIP,
@@ -154,7 +160,7 @@ def diverge(U, reason, t):
 
 
 @kernel
-def control_call(U, time, qpos, qvel, ctrl, xfrc, xpos, xquat, xmat, xaxis, xanchor, site_xpos, site_xmat,
+def control_call(U, time, qpos, qvel, ctrl, xfrc, xpos, xquat, xmat, xaxis, xanchor, site_xpos, site_xmat, qM,
                  warnings):
     """One mjcb_control call (see the module docstring)."""
     if time == 0.0 and U[H_STEP] != 0.0 and U[H_FINAL] == 0.0:
@@ -167,7 +173,7 @@ def control_call(U, time, qpos, qvel, ctrl, xfrc, xpos, xquat, xmat, xaxis, xanc
     last = int(U[H_LAST_STEP])
     if k > last or (k == last and U[H_FINAL] == 0.0):
         return
-    sample_step(U, k, qpos, qvel, ctrl, xfrc, xpos, xquat, xmat, xaxis, xanchor, site_xpos, site_xmat, warnings)
+    sample_step(U, k, qpos, qvel, ctrl, xfrc, xpos, xquat, xmat, xaxis, xanchor, site_xpos, site_xmat, qM, warnings)
 
 
 @kernel
@@ -199,7 +205,8 @@ def sense(U, side, qpos, qvel, xaxis, xanchor, site_xpos):
 
 
 @kernel
-def sample_step(U, k, qpos, qvel, ctrl, xfrc, xpos, xquat, xmat, xaxis, xanchor, site_xpos, site_xmat, warnings):
+def sample_step(U, k, qpos, qvel, ctrl, xfrc, xpos, xquat, xmat, xaxis, xanchor, site_xpos, site_xmat, qM,
+                warnings):
     """Step k: sample, run every model once, write the outputs, log, account."""
     dt = U[H_DT]
     t = k * dt
@@ -213,6 +220,10 @@ def sample_step(U, k, qpos, qvel, ctrl, xfrc, xpos, xquat, xmat, xaxis, xanchor,
     # 1. both arms: q, q', the tips
     sense(U, master, qpos, qvel, xaxis, xanchor, site_xpos)
     sense(U, slave, qpos, qvel, xaxis, xanchor, site_xpos)
+    task_space = U[H_TASK] != 0.0
+    if task_space:  # the tips' rotations, Jacobians and mass matrices (MODELS.md 8)
+        task.sense_side(U, master, site_xmat, site_xpos, xaxis, xanchor, qM)
+        task.sense_side(U, slave, site_xmat, site_xpos, xaxis, xanchor, qM)
 
     # 2. operator and tissue
     fh, fe = int(U[H_R_FH]), int(U[H_R_FE])
@@ -253,15 +264,16 @@ def sample_step(U, k, qpos, qvel, ctrl, xfrc, xpos, xquat, xmat, xaxis, xanchor,
             law_message(int(U[side + SIDE_LAW]), U, side)
     out_m, out_s = int(U[master + SIDE_OUT]), int(U[slave + SIDE_OUT])
     q_m, tip_m = int(U[master + SIDE_Q]), int(U[master + SIDE_TIP])
+    message = int(U[H_MESSAGE])
     for j in range(n_m):  # the master's payload: its message, then its q and tip
-        U[out_m + 2 * n_m + j] = U[q_m + j]
+        U[out_m + message + j] = U[q_m + j]
     for i in range(dim_m):
-        U[out_m + 3 * n_m + i] = U[tip_m + i]
+        U[out_m + message + n_m + i] = U[tip_m + i]
     width = int(U[H_PAYLOAD])
     if k == 0:
         zero = U[H_WAVE] != 0.0
-        channel.hold_initial(U, sf, U, out_m, width, zero, 2 * n_m)
-        channel.hold_initial(U, sb, U, out_s, width, zero, 2 * n_s)
+        channel.hold_initial(U, sf, U, out_m, width, zero, int(U[H_ZERO]))
+        channel.hold_initial(U, sb, U, out_s, width, zero, int(U[H_ZERO]))
     if user_channel:
         user_stage(U, STAGE_SEND, 0, k)
         user_stage(U, STAGE_SEND, 1, k)
@@ -294,6 +306,8 @@ def sample_step(U, k, qpos, qvel, ctrl, xfrc, xpos, xquat, xmat, xaxis, xanchor,
     height = U[st + contact.HEIGHT]
     ctrl[int(U[H_CT])] = height - U[st + contact.REST]  # the drawn tissue body follows HEIGHT about its rest
     arm.apply_tip_force(U, arm_m, xfrc, U, fh)
+    if task_space:
+        arm.apply_tip_torque(U, arm_m, xfrc, U, int(U[H_R_TASK]) + task.R_HAND_TORQUE)
     on_slave = int(U[slave + SIDE_FORCE])
     for i in range(dim_s):
         U[on_slave + i] = -U[fe + i]
@@ -312,6 +326,9 @@ def sample_step(U, k, qpos, qvel, ctrl, xfrc, xpos, xquat, xmat, xaxis, xanchor,
     m = int(U[H_ACCUMULATORS])
     metrics.accumulate_every_sample(U, m, age_f, age_b, in_contact)
     if not final:
+        if task_space:  # the hand's torque on the handle is the operator's too
+            U[m + metrics.OPERATOR_IN] += dt * metrics.dot(U, int(U[H_R_TASK]) + task.R_HAND_TORQUE, U,
+                                                           int(U[master + SIDE_TASK]) + task.W_OMEGA, 3)
         metrics.accumulate_step(U, m, dt, U, fh, int(U[master + SIDE_TIPV]), fe, tipv, dim_m, dim_s)
     U[H_STEP] = k + 1.0
     if not sampled:
@@ -322,12 +339,19 @@ def sample_step(U, k, qpos, qvel, ctrl, xfrc, xpos, xquat, xmat, xaxis, xanchor,
     if reason != REASON_NONFINITE:  # a non-finite sample is never logged
         hf = sf + channel.HELD
         q_s, sync = int(U[slave + SIDE_Q]), int(U[H_R_SYNC])
-        for j in range(n_s):
-            U[sync + j] = U[hf + 2 * n_m + j] - U[q_s + j]
+        if task_space:  # the tip's tracking error e_p = p* - p_s
+            target = int(U[H_R_TASK]) + task.R_TARGET
+            for i in range(3):
+                U[sync + i] = U[target + i] - U[tip + i]
+        else:
+            for j in range(n_s):
+                U[sync + j] = U[hf + message + j] - U[q_s + j]
         penetration = U[st + contact.PENETRATION] if U[H_UNILATERAL] != 0.0 else 0.0
         if final or k % int(U[H_LOG_EVERY]) == 0:
             metrics.accumulate_sample(U, m, t, U, sync, fe, dim_s, penetration if penetration > 0.0 else 0.0,
                                       U, int(U[master + SIDE_THETA]), int(U[slave + SIDE_THETA]))
+            if task_space:
+                task.accumulate(U, int(U[H_TASK_ACC]), sync, 3)
         n = int(U[H_ROW_COUNT])
         if n < int(U[H_ROW_CAP]):
             U[row + R_STEP] = float(k)
@@ -335,7 +359,7 @@ def sample_step(U, k, qpos, qvel, ctrl, xfrc, xpos, xquat, xmat, xaxis, xanchor,
             U[int(U[H_R_HEIGHT])] = height
             remote = int(U[H_R_REMOTE])
             for i in range(dim_m):
-                U[remote + i] = U[hf + 3 * n_m + i]
+                U[remote + i] = U[hf + message + n_m + i]
             U[int(U[H_R_AGE_F])] = age_f * dt
             U[int(U[H_R_AGE_B])] = age_b * dt
             U[int(U[H_R_PENETRATION])] = penetration

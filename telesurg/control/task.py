@@ -1,0 +1,783 @@
+"""Task-space teleoperation, written once for its three laws (MODELS.md section 8).
+
+The master (an MTM-class console) and the slave (a PSM-class instrument) are coupled at their tips,
+not joint to joint, so their joint counts may differ. This module holds what the three laws share,
+in kernel form (telesurg.kernel):
+
+- :func:`sense_side`: each step, a side's tip rotation R, its geometric Jacobian J (6 x n, from the
+  step's joint axes and anchors: MuJoCo's mj_jacSite), its angular velocity and its mass matrix M
+  (MuJoCo's ``mjData.M`` of the step), into the side's task workspace;
+- the dVRK mapping at the slave (:func:`slave_mapping`): relative, scaled, clutched translation,
+  absolute (or relative) orientation, the gripper to the jaw;
+- the slave's operational-space control (:func:`slave_torque`, Khatib 1987, with a damped-least-
+  squares term), and the master's rendering of F_m through J_m^T (:func:`master_torque`);
+- the three architectures' messages and force laws (``KIND``: task_pf, task_pp, task_wave);
+- the hand's hold on the handle's orientation (:func:`hand_torque`) and the task metrics.
+
+The law files ``task_pf.py``, ``task_pp.py`` and ``task_wave.py`` are this module with their
+``KIND`` and their keys.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from telesurg.arms import chain
+from telesurg.arms.kernels import mat_to_quat
+from telesurg.config import spec
+from telesurg.control.base import Gravity, Packed, SideContext, gravity_compensation, gravity_theta
+from telesurg.kernel import kernel
+from telesurg.layout import (
+    H_DT,
+    H_R_FE,
+    H_R_TASK,
+    H_STEP,
+    SIDE_ARM,
+    SIDE_DQ,
+    SIDE_HELD,
+    SIDE_LAW_P,
+    SIDE_LAW_S,
+    SIDE_N,
+    SIDE_OUT,
+    SIDE_Q,
+    SIDE_TASK,
+    SIDE_TAU,
+    SIDE_TIP,
+    SIDE_TIPV,
+    SIDE_WORK,
+)
+from telesurg.linalg import cholesky, cholesky_solve
+from telesurg.operator.waypoints import target as waypoint_target
+
+PF, PP, WAVE = 0.0, 1.0, 2.0
+
+# -- the messages (both directions padded to MESSAGE) -----------------------------------------------
+# master -> slave: the wave u_m (task_wave, else 0), p_m, R_m (row-major), v_m, w_m, c(k), grip angle
+F_WAVE, F_P, F_R, F_V, F_W, F_CLUTCH, F_GRIP = 0, 3, 6, 15, 18, 21, 22
+# slave -> master: the wave v_s, p_s, R_s, F_e, the anchors a_s and a_m, the slave's release epoch
+B_WAVE, B_P, B_R, B_FE, B_AS, B_AM, B_EPOCH = 0, 3, 6, 15, 18, 21, 24
+MESSAGE = 25
+ZERO_WAVE = 3  # the wave leads each message: before any wave arrives a receiver holds zeros there
+
+# -- a side's task workspace (U[port + SIDE_TASK]) --------------------------------------------------
+# the rcm site and the shaft's slide joint (-1: none; written by telesurg.engine.components.fill), the
+# RCM drift of the step, R (9), w (3), the chain mask (n: 1 on the joints from the root to the tip)
+W_RCM, W_SHAFT, W_DRIFT, W_R, W_OMEGA, W_CHAIN = 0, 1, 2, 3, 12, 15
+
+
+def w_j(n):  # J, 6 x n row-major
+    return W_CHAIN + n
+
+
+def workspace_size(n: int) -> int:
+    """R, w, the chain mask, J (6 n), M (n^2), M's index map (n^2), X = M^-1 J^T (6 n), A (36),
+    f (6), y (n), g (n), the rcm site."""
+    return W_CHAIN + n + 6 * n + 2 * n * n + 6 * n + 36 + 6 + 2 * n
+
+
+@kernel
+def ws(U, port, which, n):
+    """Offset of a workspace block: 0 J, 1 M, 2 the map, 3 X, 4 A, 5 f, 6 y, 7 g."""
+    t = int(U[port + SIDE_TASK])
+    at = t + W_CHAIN + n
+    if which == 0:
+        return at
+    at += 6 * n
+    if which == 1:
+        return at
+    at += n * n
+    if which == 2:
+        return at
+    at += n * n
+    if which == 3:
+        return at
+    at += 6 * n
+    if which == 4:
+        return at
+    at += 36
+    if which == 5:
+        return at
+    at += 6
+    if which == 6:
+        return at
+    return at + n
+
+
+WJ, WM, WMAP, WX, WA, WF, WY, WG = range(8)
+
+# -- parameters ---------------------------------------------------------------------------------
+(P_SIDE, P_KIND, P_DT, P_SCALE, P_KF, P_FEEDBACK, P_RELATIVE) = range(7)
+P_REG = 7  # R, 9 row-major
+(P_KP, P_DP, P_KO, P_DO, P_MU, P_BN, P_KJ, P_BJ, P_BM, P_KG, P_BG, P_KM, P_BC, P_WB, P_WKP, P_WKD, P_SQRT_2B,
+ P_SQRT_2_OVER_B, P_GRIPPER_SCALE, P_GRIP_JOINT, P_JAW_JOINT, P_KR, P_BR,
+ P_A_HOME, P_A_CLUTCH, P_A_GRIP, P_A_ROT, P_A_THETA) = range(16, 44)
+FIXED = 44
+
+# -- state (one layout for both sides) -----------------------------------------------------------
+(S_STARTED, S_AM, S_AS, S_RALIGN, S_PSTAR, S_RSTAR, S_VSTAR, S_WSTAR, S_CPREV, S_EPOCH, S_XD, S_JAW, S_RM0,
+ S_PRESSES) = (0, 1, 4, 7, 16, 19, 28, 31, 34, 35, 36, 39, 40, 49)
+STATE = 50
+
+# -- the row's task block (U[H_R_TASK] + ...) ----------------------------------------------------
+(R_TARGET, R_TARGET_QUAT, R_ORIENTATION, R_FEEDBACK, R_FEEDBACK_ERROR, R_CLUTCH, R_HELD_CLUTCH, R_JAW,
+ R_RCM, R_HAND_TORQUE) = (0, 3, 7, 8, 11, 14, 15, 16, 17, 18)
+ROW_FIELDS = (("target", 3), ("target_quaternion", 4), ("orientation_error", 1), ("feedback_force", 3),
+              ("feedback_error", 3), ("clutch", 1), ("held_clutch", 1), ("jaw_target", 1), ("rcm_drift", 1),
+              ("operator_torque", 3))
+ROW_WIDTH = 21
+
+# -- accumulators (summary.json "task", over logged samples) -------------------------------------
+(A_N, A_TRACK_SQ, A_TRACK_PEAK, A_ORI_SQ, A_ORI_PEAK, A_FB_SQ, A_FB_PEAK, A_RCM_PEAK) = range(8)
+ACCUMULATORS = 8
+
+
+# == configs =======================================================================================
+
+@dataclass(frozen=True)
+class SlaveGains:
+    """The slave's operational-space gains and the keys every task-space law shares (MODELS.md 8)."""
+
+    stiffness: float = spec(2500.0, "1/s^2", gt=0.0, le=1e7,
+                            doc="K_p: task_pf/task_pp translational gain, a_p = K_p e_p + D_p (v* - v)")
+    damping: float = spec(100.0, "1/s", gt=0.0, le=1e5, doc="D_p: translational damping")
+    orientation_stiffness: float = spec(2500.0, "1/s^2", gt=0.0, le=1e7, doc="K_o: orientation gain")
+    orientation_damping: float = spec(100.0, "1/s", gt=0.0, le=1e5, doc="D_o: orientation damping")
+    singular_damping: float = spec(1e-4, "", ge=0.0, le=1.0,
+                                   doc="mu: damped least squares, A = J M^-1 J^T + mu I")
+    null_damping: float = spec(0.01, "N m s/rad", ge=0.0, doc="B_n: joint damping in the task's null space")
+    jaw_stiffness: float = spec(0.5, "N m/rad", ge=0.0, doc="K_j: the slave's off-chain joints (the jaw)")
+    jaw_damping: float = spec(0.002, "N m s/rad", ge=0.0, doc="B_j")
+    master_damping: float = spec(0.002, "N m s/rad", ge=0.0, doc="B_m: the master's joint damping")
+    grip_stiffness: float = spec(0.02, "N m/rad", ge=0.0, doc="K_g: the hand's grip on the master's gripper")
+    grip_damping: float = spec(0.0005, "N m s/rad", ge=0.0, doc="B_g")
+    gravity: Gravity = spec("true", doc="gravity compensation of both arms: their own model, theta_hat0, or none")
+
+
+@dataclass(frozen=True)
+class PPGains(SlaveGains):
+    master_stiffness: float = spec(200.0, "N/m", ge=0.0, doc="task_pp: K_m, the master's spring to the slave")
+    coupling_damping: float = spec(5.0, "N s/m", ge=0.0, doc="task_pp: B_c, the master's damping")
+
+
+@dataclass(frozen=True)
+class WaveGains(SlaveGains):
+    stiffness: float = spec(300.0, "N/m", gt=0.0, le=1e7, doc="task_wave: K_p, the slave's spring to x_d")
+    damping: float = spec(20.0, "N s/m", gt=0.0, le=1e5, doc="task_wave: K_d, the slave's damper")
+    impedance: float = spec(20.0, "N s/m", gt=0.0, le=1e6, doc="task_wave: wave impedance b per axis")
+
+
+Orientation = Literal["absolute", "relative"]
+
+
+def pack(kind: float, config: SlaveGains, side: SideContext) -> Packed:
+    """A side's parameters (FIXED, then home, clutch, grip, the hand's rotation rows, theta_g)."""
+    teleop = side.teleop
+    scale = teleop.scale
+    k_f = scale if kind == WAVE else teleop.resolved_force_scale
+    wave = isinstance(config, WaveGains)
+    b = config.impedance if wave else 1.0
+    params = [0.0] * FIXED
+    params[P_SIDE] = 0.0 if side.side == "master" else 1.0
+    params[P_KIND] = kind
+    params[P_DT] = side.timestep
+    params[P_SCALE] = scale
+    params[P_KF] = k_f
+    params[P_FEEDBACK] = 1.0 if teleop.force_feedback else 0.0
+    params[P_RELATIVE] = 1.0 if teleop.orientation == "relative" else 0.0
+    params[P_REG:P_REG + 9] = np.asarray(teleop.registration, dtype=float).ravel().tolist()
+    params[P_KP], params[P_DP] = config.stiffness, config.damping
+    params[P_KO], params[P_DO] = config.orientation_stiffness, config.orientation_damping
+    params[P_MU], params[P_BN] = config.singular_damping, config.null_damping
+    params[P_KJ], params[P_BJ], params[P_BM] = config.jaw_stiffness, config.jaw_damping, config.master_damping
+    params[P_KG], params[P_BG] = config.grip_stiffness, config.grip_damping
+    if isinstance(config, PPGains):
+        params[P_KM], params[P_BC] = config.master_stiffness, config.coupling_damping
+    params[P_WB], params[P_WKP], params[P_WKD] = b, config.stiffness, config.damping
+    params[P_SQRT_2B], params[P_SQRT_2_OVER_B] = math.sqrt(2.0 * b), math.sqrt(2.0 / b)
+    params[P_GRIPPER_SCALE] = teleop.gripper_scale
+    params[P_GRIP_JOINT] = float(side.joint_index(teleop.gripper_joint)) if side.side == "master" else -1.0
+    params[P_JAW_JOINT] = float(side.joint_index(teleop.jaw_joint)) if side.side == "slave" else -1.0
+    params[P_KR], params[P_BR] = side.rotational_stiffness, side.rotational_damping
+    tail: list[float] = []
+    params[P_A_HOME] = float(FIXED + len(tail))
+    tail += list(side.home)
+    params[P_A_CLUTCH] = float(FIXED + len(tail))
+    tail += [float(len(teleop.clutch)), *[float(v) for pair in teleop.clutch for v in pair]]
+    params[P_A_GRIP] = float(FIXED + len(tail))
+    tail += [float(len(teleop.grip)), *[float(v) for row in teleop.grip for v in row]]
+    params[P_A_ROT] = float(FIXED + len(tail))
+    rows = [row for row in side.hand_rotation]
+    tail += [float(len(rows)), *[float(v) for row in rows for v in row]]
+    params[P_A_THETA] = float(FIXED + len(tail))
+    tail += list(gravity_theta(config.gravity, side))
+    return Packed(params + tail, [0.0] * STATE)
+
+
+# == small vector kernels ==========================================================================
+
+@kernel
+def clutch_pressed(U, p, t):
+    """1.0 while t lies in one of the pedal's intervals [t0, t1), else 0.0."""
+    c = p + int(U[p + P_A_CLUTCH])
+    for i in range(int(U[c])):
+        if U[c + 1 + 2 * i] <= t < U[c + 2 + 2 * i]:
+            return 1.0
+    return 0.0
+
+
+@kernel
+def rotate(R, r, x, y, z):
+    """R[r:r+9] (row-major) times (x, y, z)."""
+    return (R[r] * x + R[r + 1] * y + R[r + 2] * z, R[r + 3] * x + R[r + 4] * y + R[r + 5] * z,
+            R[r + 6] * x + R[r + 7] * y + R[r + 8] * z)
+
+
+@kernel
+def rotate_t(R, r, x, y, z):
+    """R[r:r+9]^T times (x, y, z)."""
+    return (R[r] * x + R[r + 3] * y + R[r + 6] * z, R[r + 1] * x + R[r + 4] * y + R[r + 7] * z,
+            R[r + 2] * x + R[r + 5] * y + R[r + 8] * z)
+
+
+@kernel
+def matmul(A, a, ta, B, b, tb, C, c):
+    """C = op(A) op(B) for 3 x 3 row-major blocks, op the transpose when ta / tb is 1."""
+    for i in range(3):
+        for j in range(3):
+            s = 0.0
+            for k in range(3):
+                x = A[a + k * 3 + i] if ta == 1 else A[a + i * 3 + k]
+                y = B[b + j * 3 + k] if tb == 1 else B[b + k * 3 + j]
+                s += x * y
+            C[c + i * 3 + j] = s
+
+
+@kernel
+def orientation_error(R, r, D, d):
+    """e_o = (1/2) sum_i R[:, i] x D[:, i] (rad, world axes): Luh, Walker and Paul 1980."""
+    ex, ey, ez = 0.0, 0.0, 0.0
+    for i in range(3):
+        ax, ay, az = R[r + i], R[r + 3 + i], R[r + 6 + i]
+        bx, by, bz = D[d + i], D[d + 3 + i], D[d + 6 + i]
+        ex += ay * bz - az * by
+        ey += az * bx - ax * bz
+        ez += ax * by - ay * bx
+    return 0.5 * ex, 0.5 * ey, 0.5 * ez
+
+
+@kernel
+def rotation_angle(R, r, D, d):
+    """The angle (rad) of R^T D: acos((trace - 1) / 2), clamped to [0, pi]."""
+    trace = 0.0
+    for i in range(9):
+        trace += R[r + i] * D[d + i]
+    c = 0.5 * (trace - 1.0)
+    if c > 1.0:
+        c = 1.0
+    elif c < -1.0:
+        c = -1.0
+    return math.acos(c)
+
+
+@kernel
+def exp_rotation(x, y, z, Q, q):
+    """Rodrigues: the rotation of axis-angle (x, y, z) (rad) into Q[q:q+9], row-major."""
+    angle = math.sqrt(x * x + y * y + z * z)
+    if angle < 1e-12:
+        for i in range(9):
+            Q[q + i] = 1.0 if i % 4 == 0 else 0.0
+        return
+    ux, uy, uz = x / angle, y / angle, z / angle
+    c, s = math.cos(angle), math.sin(angle)
+    v = 1.0 - c
+    Q[q] = c + ux * ux * v
+    Q[q + 1] = ux * uy * v - uz * s
+    Q[q + 2] = ux * uz * v + uy * s
+    Q[q + 3] = uy * ux * v + uz * s
+    Q[q + 4] = c + uy * uy * v
+    Q[q + 5] = uy * uz * v - ux * s
+    Q[q + 6] = uz * ux * v - uy * s
+    Q[q + 7] = uz * uy * v + ux * s
+    Q[q + 8] = c + uz * uz * v
+
+
+# == sensing =======================================================================================
+
+@kernel
+def sense_side(U, port, site_xmat, site_xpos, xaxis, xanchor, qM):
+    """R, w, J, M and the RCM drift of one side at this step into its task workspace (after the arm's
+    sense). The drift is the distance of the rcm site from the shaft's line (the slide joint's axis
+    through its anchor): zero for a rigid remote centre of motion, whatever the pose."""
+    n = int(U[port + SIDE_N])
+    t = int(U[port + SIDE_TASK])
+    a, w = int(U[port + SIDE_ARM]), int(U[port + SIDE_WORK])
+    site = int(U[a + chain.TIP_SITE])
+    for i in range(9):
+        U[t + W_R + i] = site_xmat[9 * site + i]
+    px, py, pz = site_xpos[3 * site], site_xpos[3 * site + 1], site_xpos[3 * site + 2]
+    jac = ws(U, port, WJ, n)
+    for i in range(6 * n):
+        U[jac + i] = 0.0
+    parent = a + int(U[a + chain.A_PARENT])
+    dq = int(U[port + SIDE_DQ])
+    wx, wy, wz = 0.0, 0.0, 0.0
+    j = int(U[a + chain.TIP_DOF])
+    while j >= 0:
+        o = w + 6 * j
+        sx, sy, sz = U[o], U[o + 1], U[o + 2]
+        U[jac + j] = U[o + 3] + (sy * pz - sz * py)
+        U[jac + n + j] = U[o + 4] + (sz * px - sx * pz)
+        U[jac + 2 * n + j] = U[o + 5] + (sx * py - sy * px)
+        U[jac + 3 * n + j] = sx
+        U[jac + 4 * n + j] = sy
+        U[jac + 5 * n + j] = sz
+        rate = U[dq + j]
+        wx += sx * rate
+        wy += sy * rate
+        wz += sz * rate
+        j = int(U[parent + j])
+    U[t + W_OMEGA] = wx
+    U[t + W_OMEGA + 1] = wy
+    U[t + W_OMEGA + 2] = wz
+    m, mp = ws(U, port, WM, n), ws(U, port, WMAP, n)
+    for i in range(n * n):
+        at = int(U[mp + i])
+        U[m + i] = qM[at] if at >= 0 else 0.0
+    rcm, shaft = int(U[t + W_RCM]), int(U[t + W_SHAFT])
+    if rcm >= 0 and shaft >= 0:
+        ux, uy, uz = xaxis[3 * shaft], xaxis[3 * shaft + 1], xaxis[3 * shaft + 2]
+        dx = site_xpos[3 * rcm] - xanchor[3 * shaft]
+        dy = site_xpos[3 * rcm + 1] - xanchor[3 * shaft + 1]
+        dz = site_xpos[3 * rcm + 2] - xanchor[3 * shaft + 2]
+        cx, cy, cz = dy * uz - dz * uy, dz * ux - dx * uz, dx * uy - dy * ux
+        U[t + W_DRIFT] = math.sqrt(cx * cx + cy * cy + cz * cz)
+
+
+# == the master ====================================================================================
+
+@kernel
+def grip_target(U, p, t, home):
+    """teleop.grip at t (rad): minimum-jerk between its rows (telesurg.operator.waypoints), holding
+    after the last; ``home`` when it has none. Computed inline (a kernel may not write its params)."""
+    g = p + int(U[p + P_A_GRIP])
+    count = int(U[g])
+    if count == 0:
+        return home
+    rows = g + 1
+    last = rows + 2 * (count - 1)
+    if t >= U[last]:
+        return U[last + 1]
+    i = 0
+    while i < count - 2 and t >= U[rows + 2 * (i + 1)]:
+        i += 1
+    ta, tb = U[rows + 2 * i], U[rows + 2 * i + 2]
+    s = (t - ta) / (tb - ta)
+    s3 = s * s * s
+    return U[rows + 2 * i + 1] + (U[rows + 2 * i + 3] - U[rows + 2 * i + 1]) * (s3 * (10.0 + s * (-15.0 + 6.0 * s)))
+
+
+@kernel
+def master_message(U, port, t):
+    p = int(U[port + SIDE_LAW_P])
+    tw = int(U[port + SIDE_TASK])
+    out, tip, tipv, h = (int(U[port + SIDE_OUT]), int(U[port + SIDE_TIP]), int(U[port + SIDE_TIPV]),
+                         int(U[port + SIDE_HELD]))
+    c = clutch_pressed(U, p, t)
+    if U[p + P_KIND] == WAVE:
+        scale, r = U[p + P_SCALE], p + P_REG
+        xx, xy, xz = 0.0, 0.0, 0.0
+        if c == 0.0:
+            xx, xy, xz = rotate(U, r, scale * U[tipv], scale * U[tipv + 1], scale * U[tipv + 2])
+        c2b = U[p + P_SQRT_2B]
+        U[out + F_WAVE] = c2b * xx - U[h + B_WAVE]
+        U[out + F_WAVE + 1] = c2b * xy - U[h + B_WAVE + 1]
+        U[out + F_WAVE + 2] = c2b * xz - U[h + B_WAVE + 2]
+    else:
+        for i in range(3):
+            U[out + F_WAVE + i] = 0.0
+    for i in range(3):
+        U[out + F_P + i] = U[tip + i]
+        U[out + F_V + i] = U[tipv + i]
+        U[out + F_W + i] = U[tw + W_OMEGA + i]
+    for i in range(9):
+        U[out + F_R + i] = U[tw + W_R + i]
+    U[out + F_CLUTCH] = c
+    joint = int(U[p + P_GRIP_JOINT])
+    U[out + F_GRIP] = U[int(U[port + SIDE_Q]) + joint] if joint >= 0 else 0.0
+    for i in range(F_GRIP + 1, MESSAGE):
+        U[out + i] = 0.0
+
+
+@kernel
+def master_torque(U, port, xpos, xmat, t):
+    """tau_m = g_m + J_m^T [F_m; 0] - B_m q' + the grip; F_m by the law (MODELS.md 8)."""
+    p, s = int(U[port + SIDE_LAW_P]), int(U[port + SIDE_LAW_S])
+    n = int(U[port + SIDE_N])
+    tw = int(U[port + SIDE_TASK])
+    q, dq, tau, h = int(U[port + SIDE_Q]), int(U[port + SIDE_DQ]), int(U[port + SIDE_TAU]), int(U[port + SIDE_HELD])
+    tip, tipv = int(U[port + SIDE_TIP]), int(U[port + SIDE_TIPV])
+    kind, r = U[p + P_KIND], p + P_REG
+    c = clutch_pressed(U, p, t)
+    if U[s + S_STARTED] == 0.0:
+        U[s + S_STARTED] = 1.0
+        U[s + S_CPREV] = c
+        U[s + S_PRESSES] = c
+        for i in range(9):
+            U[s + S_RM0 + i] = U[tw + W_R + i]
+    elif c != U[s + S_CPREV]:
+        if c == 0.0:
+            U[s + S_EPOCH] += 1.0
+        else:
+            U[s + S_PRESSES] += 1.0
+        U[s + S_CPREV] = c
+    hand_torque(U, port, t)
+    fx, fy, fz = 0.0, 0.0, 0.0
+    if c == 0.0 and U[p + P_FEEDBACK] != 0.0:
+        if kind == PF:
+            kf = U[p + P_KF]
+            fx, fy, fz = rotate_t(U, r, -kf * U[h + B_FE], -kf * U[h + B_FE + 1], -kf * U[h + B_FE + 2])
+        elif kind == PP:
+            if U[h + B_EPOCH] == U[s + S_EPOCH]:
+                scale = U[p + P_SCALE]
+                dx, dy, dz = rotate_t(U, r, (U[h + B_P] - U[h + B_AS]) / scale,
+                                      (U[h + B_P + 1] - U[h + B_AS + 1]) / scale,
+                                      (U[h + B_P + 2] - U[h + B_AS + 2]) / scale)
+                km, bc = U[p + P_KM], U[p + P_BC]
+                fx = km * (U[h + B_AM] + dx - U[tip]) - bc * U[tipv]
+                fy = km * (U[h + B_AM + 1] + dy - U[tip + 1]) - bc * U[tipv + 1]
+                fz = km * (U[h + B_AM + 2] + dz - U[tip + 2]) - bc * U[tipv + 2]
+        else:
+            scale, b, c2b = U[p + P_SCALE], U[p + P_WB], U[p + P_SQRT_2B]
+            xx, xy, xz = rotate(U, r, scale * U[tipv], scale * U[tipv + 1], scale * U[tipv + 2])
+            cx = b * xx - c2b * U[h + B_WAVE]
+            cy = b * xy - c2b * U[h + B_WAVE + 1]
+            cz = b * xz - c2b * U[h + B_WAVE + 2]
+            fx, fy, fz = rotate_t(U, r, -scale * cx, -scale * cy, -scale * cz)
+    row = int(U[H_R_TASK])
+    U[row + R_FEEDBACK] = fx
+    U[row + R_FEEDBACK + 1] = fy
+    U[row + R_FEEDBACK + 2] = fz
+    kf = U[p + P_KF]
+    ex, ey, ez = rotate_t(U, r, kf * U[h + B_FE], kf * U[h + B_FE + 1], kf * U[h + B_FE + 2])
+    U[row + R_FEEDBACK_ERROR] = fx + ex
+    U[row + R_FEEDBACK_ERROR + 1] = fy + ey
+    U[row + R_FEEDBACK_ERROR + 2] = fz + ez
+    U[row + R_CLUTCH] = c
+    g = ws(U, port, WG, n)
+    gravity_compensation(U, port, xpos, xmat, U, p + int(U[p + P_A_THETA]), g)
+    jac = ws(U, port, WJ, n)
+    bm, kg, bg = U[p + P_BM], U[p + P_KG], U[p + P_BG]
+    home = p + int(U[p + P_A_HOME])
+    grip = int(U[p + P_GRIP_JOINT])
+    chain_mask = tw + W_CHAIN
+    for j in range(n):
+        if U[chain_mask + j] != 0.0:
+            U[tau + j] = U[g + j] + (U[jac + j] * fx + U[jac + n + j] * fy + U[jac + 2 * n + j] * fz) - bm * U[dq + j]
+        else:
+            target = grip_target(U, p, t, U[home + j]) if j == grip else U[home + j]
+            U[tau + j] = U[g + j] + kg * (target - U[q + j]) - bg * U[dq + j]
+
+
+# == the slave =====================================================================================
+
+@kernel
+def slave_start(U, port):
+    """Teleoperation starts (k = 0, at the torque stage, once the t = 0 master sample is held): the
+    anchors a_m from it, a_s and the target from the slave's own pose, R_align (MODELS.md 8)."""
+    p, s = int(U[port + SIDE_LAW_P]), int(U[port + SIDE_LAW_S])
+    tw, tip, h = int(U[port + SIDE_TASK]), int(U[port + SIDE_TIP]), int(U[port + SIDE_HELD])
+    U[s + S_STARTED] = 1.0
+    for i in range(3):
+        U[s + S_AM + i] = U[h + F_P + i]
+        U[s + S_AS + i] = U[tip + i]
+        U[s + S_PSTAR + i] = U[tip + i]
+        U[s + S_XD + i] = U[tip + i]
+        U[s + S_VSTAR + i] = 0.0
+        U[s + S_WSTAR + i] = 0.0
+    for i in range(9):
+        U[s + S_RSTAR + i] = U[tw + W_R + i]
+    align_orientation(U, p, s, h, tw + W_R)
+    U[s + S_CPREV] = U[h + F_CLUTCH]
+    U[s + S_EPOCH] = 0.0
+    U[s + S_JAW] = jaw_target(U, p, h) if int(U[p + P_JAW_JOINT]) >= 0 else 0.0
+
+
+@kernel
+def align_orientation(U, p, s, h, rs):
+    """R_align = (R R_m,h)^T U[rs:rs+9], so that R R_m,h R_align is that rotation."""
+    # R R_m,h into R_ALIGN's slot first, then R_align = (that)^T R_s, through the target's slot
+    matmul(U, p + P_REG, 0, U, h + F_R, 0, U, s + S_RALIGN)
+    a00, a01, a02 = U[s + S_RALIGN], U[s + S_RALIGN + 1], U[s + S_RALIGN + 2]
+    a10, a11, a12 = U[s + S_RALIGN + 3], U[s + S_RALIGN + 4], U[s + S_RALIGN + 5]
+    a20, a21, a22 = U[s + S_RALIGN + 6], U[s + S_RALIGN + 7], U[s + S_RALIGN + 8]
+    for j in range(3):
+        b0, b1, b2 = U[rs + j], U[rs + 3 + j], U[rs + 6 + j]
+        U[s + S_RALIGN + j] = a00 * b0 + a10 * b1 + a20 * b2
+        U[s + S_RALIGN + 3 + j] = a01 * b0 + a11 * b1 + a21 * b2
+        U[s + S_RALIGN + 6 + j] = a02 * b0 + a12 * b1 + a22 * b2
+
+
+@kernel
+def jaw_target(U, p, h):
+    """q_jaw* = k_g g_h, or the jaw's home angle when the master sends no grip."""
+    jaw = int(U[p + P_JAW_JOINT])
+    if jaw < 0:
+        return 0.0
+    return U[p + P_GRIPPER_SCALE] * U[h + F_GRIP]
+
+
+@kernel
+def wave_coupling(U, port, axis):
+    """F_c,s on one axis (N): the slave's spring and damper on the wave-commanded velocity and x_d."""
+    p, s = int(U[port + SIDE_LAW_P]), int(U[port + SIDE_LAW_S])
+    tip, tipv, h = int(U[port + SIDE_TIP]), int(U[port + SIDE_TIPV]), int(U[port + SIDE_HELD])
+    b, kp, kd = U[p + P_WB], U[p + P_WKP], U[p + P_WKD]
+    u = U[h + F_WAVE + axis]
+    spring = kp * (U[s + S_XD + axis] - U[tip + axis])
+    return (kd * (U[p + P_SQRT_2B] * u / b - U[tipv + axis]) + spring) / (1.0 + kd / b)
+
+
+@kernel
+def slave_message(U, port):
+    p, s = int(U[port + SIDE_LAW_P]), int(U[port + SIDE_LAW_S])
+    tw, tip, h, out = (int(U[port + SIDE_TASK]), int(U[port + SIDE_TIP]), int(U[port + SIDE_HELD]),
+                       int(U[port + SIDE_OUT]))
+    fe = int(U[H_R_FE])
+    started = U[s + S_STARTED] != 0.0
+    if not started:  # step 0's message: x_d(0) = p_s(0); no anchors yet (epoch -1)
+        for i in range(3):
+            U[s + S_XD + i] = U[tip + i]
+    if U[p + P_KIND] == WAVE:
+        c = U[p + P_SQRT_2_OVER_B]
+        for i in range(3):
+            U[out + B_WAVE + i] = U[h + F_WAVE + i] - c * wave_coupling(U, port, i)
+    else:
+        for i in range(3):
+            U[out + B_WAVE + i] = 0.0
+    for i in range(3):
+        U[out + B_P + i] = U[tip + i]
+        U[out + B_FE + i] = U[fe + i]
+        U[out + B_AS + i] = U[s + S_AS + i]
+        U[out + B_AM + i] = U[s + S_AM + i]
+    for i in range(9):
+        U[out + B_R + i] = U[tw + W_R + i]
+    U[out + B_EPOCH] = U[s + S_EPOCH] if started else -1.0
+
+
+@kernel
+def slave_mapping(U, port):
+    """The dVRK mapping on the held master sample: p*, R*, v*, w* into the state (MODELS.md 8)."""
+    p, s = int(U[port + SIDE_LAW_P]), int(U[port + SIDE_LAW_S])
+    h = int(U[port + SIDE_HELD])
+    r = p + P_REG
+    if U[h + F_CLUTCH] != 0.0:
+        for i in range(3):
+            U[s + S_VSTAR + i] = 0.0
+            U[s + S_WSTAR + i] = 0.0
+    else:
+        if U[s + S_CPREV] != 0.0:  # a release: re-anchor where the target is
+            for i in range(3):
+                U[s + S_AM + i] = U[h + F_P + i]
+                U[s + S_AS + i] = U[s + S_PSTAR + i]
+            U[s + S_EPOCH] += 1.0
+            if U[p + P_RELATIVE] != 0.0:
+                align_orientation(U, p, s, h, s + S_RSTAR)
+        scale = U[p + P_SCALE]
+        dx, dy, dz = rotate(U, r, scale * (U[h + F_P] - U[s + S_AM]), scale * (U[h + F_P + 1] - U[s + S_AM + 1]),
+                            scale * (U[h + F_P + 2] - U[s + S_AM + 2]))
+        U[s + S_PSTAR] = U[s + S_AS] + dx
+        U[s + S_PSTAR + 1] = U[s + S_AS + 1] + dy
+        U[s + S_PSTAR + 2] = U[s + S_AS + 2] + dz
+        vx, vy, vz = rotate(U, r, scale * U[h + F_V], scale * U[h + F_V + 1], scale * U[h + F_V + 2])
+        U[s + S_VSTAR] = vx
+        U[s + S_VSTAR + 1] = vy
+        U[s + S_VSTAR + 2] = vz
+        wx, wy, wz = rotate(U, r, U[h + F_W], U[h + F_W + 1], U[h + F_W + 2])
+        U[s + S_WSTAR] = wx
+        U[s + S_WSTAR + 1] = wy
+        U[s + S_WSTAR + 2] = wz
+        # R* = R R_m,h R_align, through the rotation target's slot
+        matmul(U, r, 0, U, h + F_R, 0, U, s + S_RSTAR)
+        a00, a01, a02 = U[s + S_RSTAR], U[s + S_RSTAR + 1], U[s + S_RSTAR + 2]
+        a10, a11, a12 = U[s + S_RSTAR + 3], U[s + S_RSTAR + 4], U[s + S_RSTAR + 5]
+        a20, a21, a22 = U[s + S_RSTAR + 6], U[s + S_RSTAR + 7], U[s + S_RSTAR + 8]
+        al = s + S_RALIGN
+        for j in range(3):
+            b0, b1, b2 = U[al + j], U[al + 3 + j], U[al + 6 + j]
+            U[s + S_RSTAR + j] = a00 * b0 + a01 * b1 + a02 * b2
+            U[s + S_RSTAR + 3 + j] = a10 * b0 + a11 * b1 + a12 * b2
+            U[s + S_RSTAR + 6 + j] = a20 * b0 + a21 * b1 + a22 * b2
+        if int(U[p + P_JAW_JOINT]) >= 0:
+            U[s + S_JAW] = jaw_target(U, p, h)
+    U[s + S_CPREV] = U[h + F_CLUTCH]
+
+
+@kernel
+def slave_torque(U, port, xpos, xmat):
+    """The mapping, then tau_s = g_s + J^T (f + F) - y + tau_off (MODELS.md 8)."""
+    p, s = int(U[port + SIDE_LAW_P]), int(U[port + SIDE_LAW_S])
+    n = int(U[port + SIDE_N])
+    tw = int(U[port + SIDE_TASK])
+    q, dq, tau = int(U[port + SIDE_Q]), int(U[port + SIDE_DQ]), int(U[port + SIDE_TAU])
+    tip, tipv, h = int(U[port + SIDE_TIP]), int(U[port + SIDE_TIPV]), int(U[port + SIDE_HELD])
+    kind = U[p + P_KIND]
+    if U[s + S_STARTED] == 0.0:
+        slave_start(U, port)
+    slave_mapping(U, port)
+    jac, m, x, a, f, y, g = (ws(U, port, WJ, n), ws(U, port, WM, n), ws(U, port, WX, n), ws(U, port, WA, n),
+                             ws(U, port, WF, n), ws(U, port, WY, n), ws(U, port, WG, n))
+    # a*: translation (task_pf, task_pp) and orientation
+    ex, ey, ez = orientation_error(U, tw + W_R, U, s + S_RSTAR)
+    ko, do = U[p + P_KO], U[p + P_DO]
+    w = tw + W_OMEGA
+    U[f + 3] = ko * ex + do * (U[s + S_WSTAR] - U[w])
+    U[f + 4] = ko * ey + do * (U[s + S_WSTAR + 1] - U[w + 1])
+    U[f + 5] = ko * ez + do * (U[s + S_WSTAR + 2] - U[w + 2])
+    fx, fy, fz = 0.0, 0.0, 0.0
+    if kind == WAVE:
+        for i in range(3):
+            U[f + i] = 0.0
+        fx, fy, fz = wave_coupling(U, port, 0), wave_coupling(U, port, 1), wave_coupling(U, port, 2)
+    else:
+        kp, dp = U[p + P_KP], U[p + P_DP]
+        for i in range(3):
+            U[f + i] = kp * (U[s + S_PSTAR + i] - U[tip + i]) + dp * (U[s + S_VSTAR + i] - U[tipv + i])
+    # y: the null-space damping, on the chain joints
+    bn = U[p + P_BN]
+    for j in range(n):
+        U[y + j] = bn * U[dq + j] if U[tw + W_CHAIN + j] != 0.0 else 0.0
+    # X = M^-1 J^T (M factored in place: its block is rewritten every step)
+    cholesky(U, m, n)
+    column = g  # g's block is free until gravity is computed below: one column of J^T at a time
+    for r in range(6):
+        for j in range(n):
+            U[column + j] = U[jac + r * n + j]
+        cholesky_solve(U, m, n, U, column)
+        for j in range(n):
+            U[x + j * 6 + r] = U[column + j]
+    # A = J X + mu I; rhs = a* + X^T y
+    mu = U[p + P_MU]
+    for r in range(6):
+        for c in range(6):
+            total = 0.0
+            for j in range(n):
+                total += U[jac + r * n + j] * U[x + j * 6 + c]
+            U[a + r * 6 + c] = total + (mu if r == c else 0.0)
+        extra = 0.0
+        for j in range(n):
+            extra += U[x + j * 6 + r] * U[y + j]
+        U[f + r] += extra
+    if cholesky(U, a, 6) == 0.0:
+        cholesky_solve(U, a, 6, U, f)
+    else:
+        for r in range(6):
+            U[f + r] = 0.0
+    U[f] += fx
+    U[f + 1] += fy
+    U[f + 2] += fz
+    gravity_compensation(U, port, xpos, xmat, U, p + int(U[p + P_A_THETA]), g)
+    kj, bj = U[p + P_KJ], U[p + P_BJ]
+    home = p + int(U[p + P_A_HOME])
+    jaw = int(U[p + P_JAW_JOINT])
+    for j in range(n):
+        if U[tw + W_CHAIN + j] != 0.0:
+            total = 0.0
+            for r in range(6):
+                total += U[jac + r * n + j] * U[f + r]
+            U[tau + j] = U[g + j] + total - U[y + j]
+        else:
+            target = U[s + S_JAW] if j == jaw else U[home + j]
+            U[tau + j] = U[g + j] + kj * (target - U[q + j]) - bj * U[dq + j]
+    if kind == WAVE:  # x_d(k+1) = x_d(k) + dt x_d'
+        b, c2b, dt = U[p + P_WB], U[p + P_SQRT_2B], U[p + P_DT]
+        U[s + S_XD] = U[s + S_XD] + dt * ((c2b * U[h + F_WAVE] - fx) / b)
+        U[s + S_XD + 1] = U[s + S_XD + 1] + dt * ((c2b * U[h + F_WAVE + 1] - fy) / b)
+        U[s + S_XD + 2] = U[s + S_XD + 2] + dt * ((c2b * U[h + F_WAVE + 2] - fz) / b)
+    # the row: target, its orientation, the errors, the jaw, the RCM
+    row = int(U[H_R_TASK])
+    for i in range(3):
+        U[row + R_TARGET + i] = U[s + S_PSTAR + i]
+    mat_to_quat(U, s + S_RSTAR, U, row + R_TARGET_QUAT)
+    U[row + R_ORIENTATION] = rotation_angle(U, tw + W_R, U, s + S_RSTAR)
+    U[row + R_HELD_CLUTCH] = U[h + F_CLUTCH]
+    U[row + R_JAW] = U[s + S_JAW]
+    U[row + R_RCM] = U[tw + W_DRIFT]
+
+
+# == the hand on the handle ========================================================================
+
+@kernel
+def hand_torque(U, port, t):
+    """tau_h = K_r e_h - B_r w_m into the row (N m): the hand holds R_d = Exp(r_d(t)) R_m(0), r_d the
+    minimum-jerk axis-angle of the 7-column waypoints (MODELS.md 8). Computed at the master's torque
+    stage from step k's state alone, and applied at its tip with F_h."""
+    p, s = int(U[port + SIDE_LAW_P]), int(U[port + SIDE_LAW_S])
+    tw = int(U[port + SIDE_TASK])
+    row = int(U[H_R_TASK])
+    rows = p + int(U[p + P_A_ROT])
+    rx, ry, rz = 0.0, 0.0, 0.0
+    if int(U[rows]) > 0:
+        waypoint_target(U, rows, t, 3, U, row + R_HAND_TORQUE)
+        rx, ry, rz = U[row + R_HAND_TORQUE], U[row + R_HAND_TORQUE + 1], U[row + R_HAND_TORQUE + 2]
+    d = ws(U, port, WA, int(U[port + SIDE_N]))  # the master's A block is free: it runs no OSC
+    exp_rotation(rx, ry, rz, U, d + 9)
+    matmul(U, d + 9, 0, U, s + S_RM0, 0, U, d)
+    ex, ey, ez = orientation_error(U, tw + W_R, U, d)
+    kr, br = U[p + P_KR], U[p + P_BR]
+    w = tw + W_OMEGA
+    U[row + R_HAND_TORQUE] = kr * ex - br * U[w]
+    U[row + R_HAND_TORQUE + 1] = kr * ey - br * U[w + 1]
+    U[row + R_HAND_TORQUE + 2] = kr * ez - br * U[w + 2]
+
+
+# == the laws' kernels (each law file is these with its KIND) ======================================
+
+@kernel
+def message(U, port):
+    """This side's message at step k (t_k = k dt, as the composer computes it)."""
+    if U[int(U[port + SIDE_LAW_P]) + P_SIDE] == 0.0:
+        master_message(U, port, U[H_STEP] * U[H_DT])
+    else:
+        slave_message(U, port)
+
+
+@kernel
+def torque(U, port, xpos, xmat):
+    """This side's torques at step k; the law's state advances to k + 1."""
+    if U[int(U[port + SIDE_LAW_P]) + P_SIDE] == 0.0:
+        master_torque(U, port, xpos, xmat, U[H_STEP] * U[H_DT])
+    else:
+        slave_torque(U, port, xpos, xmat)
+
+
+# == metrics =======================================================================================
+
+@kernel
+def accumulate(U, acc, tracking, dim):
+    """A logged sample: |e_p|, the orientation error, |F_m + k_f R^T F_e,h| and the RCM drift."""
+    row = int(U[H_R_TASK])
+    e = 0.0
+    for i in range(dim):
+        e += U[tracking + i] * U[tracking + i]
+    e = math.sqrt(e)
+    o = U[row + R_ORIENTATION]
+    fb = 0.0
+    for i in range(3):
+        fb += U[row + R_FEEDBACK_ERROR + i] * U[row + R_FEEDBACK_ERROR + i]
+    fb = math.sqrt(fb)
+    U[acc + A_N] += 1.0
+    U[acc + A_TRACK_SQ] += e * e
+    U[acc + A_ORI_SQ] += o * o
+    U[acc + A_FB_SQ] += fb * fb
+    if e > U[acc + A_TRACK_PEAK]:
+        U[acc + A_TRACK_PEAK] = e
+    if o > U[acc + A_ORI_PEAK]:
+        U[acc + A_ORI_PEAK] = o
+    if fb > U[acc + A_FB_PEAK]:
+        U[acc + A_FB_PEAK] = fb
+    if U[row + R_RCM] > U[acc + A_RCM_PEAK]:
+        U[acc + A_RCM_PEAK] = U[row + R_RCM]

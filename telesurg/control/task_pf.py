@@ -1,0 +1,37 @@
+"""task_pf: position forward, force backward, in task space (MODELS.md 8; Lawrence 1993's two-channel).
+
+The slave tracks the dVRK mapping of the delayed master pose by operational-space control; the
+master renders F_m = -k_f R^T F_e(t - T_b) through J_m^T. The kernels are telesurg.control.task's.
+"""
+
+from __future__ import annotations
+
+from telesurg.control import task
+from telesurg.control.base import Packed, SideContext
+
+NAME = "task_pf"
+CODE = 4
+LOGS_THETA_HAT = False
+ZERO_INITIAL_MESSAGE = False
+MIN_DELAY_STEPS = 0
+TASK_SPACE = True
+KIND = task.PF
+
+
+Config = task.SlaveGains
+
+
+def pack(config: Config, side: SideContext) -> Packed:
+    return task.pack(KIND, config, side)
+
+
+def theta_logged(side: SideContext) -> int:
+    return 0
+
+
+message = task.message
+torque = task.torque
+
+
+def margin(config: Config, network: dict, scenario) -> float | None:
+    return None
