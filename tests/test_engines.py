@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-from telesurg.control import LAWS
+from telesurg.control import LAWS, TASK_LAWS
 from telesurg.mcaplog import POSE_TOPIC, STATE_TOPIC
 from telesurg.runner import simulate
 from telesurg.scenario import ControllerConfig, load_scenario
@@ -39,6 +39,9 @@ PAPER_BEFORE_NDOF = {
                   "slave": [0.6371254617408019, 1.0286749049128223, 1.6042876202991656]},
 }
 
+
+#: The joint-space laws (the task-space ones couple two MJCF tips: tests/test_task_space.py draws those).
+JOINT_LAWS = [name for name in LAWS if name not in TASK_LAWS]
 
 def _recorded_versions() -> bool:
     import mujoco
@@ -101,7 +104,7 @@ def test_the_paper_scenario(tmp_path, integrator):
 def random_scenario(rng: np.random.Generator, index: int, trace_dir) -> list[str]:
     """One scenario's --set list: a law, a tissue, a contact mode, a motion, an intent and a channel."""
     pick = lambda items: items[int(rng.integers(len(items)))]  # noqa: E731
-    law = list(LAWS)[index % len(LAWS)]  # the registries: a model added there is drawn here too
+    law = JOINT_LAWS[index % len(JOINT_LAWS)]  # the registries: a model added there is drawn here too
     args = [f"simulation.duration={pick([0.2, 0.3, 0.5])}", f"simulation.log_rate={pick([1000, 1000, 200])}",
             f'simulation.integrator="{INTEGRATORS[(index // 4) % 4]}"', f'controller.law="{law}"',
             f"master.q0=[{rng.uniform(-0.5, 0.8):.3f}, {rng.uniform(-0.3, 0.9):.3f}]",
@@ -171,7 +174,7 @@ def test_the_randomized_scenarios_cover_every_feature(tmp_path):
     feature (so a new engine disagreement cannot hide in an untested corner)."""
     drawn = " ".join(" ".join(random_scenario(np.random.default_rng(1000 + i), i, tmp_path))
                      for i in range(SCENARIOS))
-    for word in (*(f'"{name}"' for name in [*LAWS, *TISSUES]), '"unilateral"',
+    for word in (*(f'"{name}"' for name in [*JOINT_LAWS, *TISSUES]), '"unilateral"',
                  '"cardiac"', '"waypoints"', '"euler"', '"rk4"', '"implicitfast"', '"implicit"', "jitter=",
                  '"bernoulli"', '"gilbert_elliott"', "playout_delay", "send_period=0.002", "_trace=",
                  "delay_amplitude", '"lan"', "forward_delay=0.0 ", '"estimate"', '"true"', '"none"'):
@@ -201,7 +204,7 @@ def random_arm_scenario(rng: np.random.Generator, index: int, folder) -> list[st
         stiffness, damping = f"{rng.uniform(1, 5):.3f}", f"{rng.uniform(0.2, 0.6):.3f}"
     else:
         stiffness, damping = ARM_GAINS[arm]
-    law = list(LAWS)[index % len(LAWS)]
+    law = JOINT_LAWS[index % len(JOINT_LAWS)]
     args = [f"simulation.duration={pick([0.1, 0.15])}", "simulation.log_rate=1000",
             f'simulation.integrator="{INTEGRATORS[(index // 4) % 4]}"', f'controller.law="{law}"',
             f'master.arm="{arm}"', f'slave.arm="{arm}"', f"operator.intent_omega={rng.uniform(0.1, 20):.3f}"]
@@ -257,7 +260,7 @@ def test_randomized_arm_scenarios(tmp_path, index):
 def test_the_randomized_arm_scenarios_cover_every_arm_and_feature(tmp_path):
     drawn = " ".join(" ".join(random_arm_scenario(np.random.default_rng(4000 + i), i, tmp_path))
                      for i in range(ARM_SCENARIOS))
-    for word in ('"psm"', '"mtm"', '"panda"', "chain", *(f'"{name}"' for name in [*LAWS, *TISSUES]),
+    for word in ('"psm"', '"mtm"', '"panda"', "chain", *(f'"{name}"' for name in [*JOINT_LAWS, *TISSUES]),
                  '"dome"', '"plane"', "friction=0.3", '"euler"', '"rk4"', '"implicitfast"', '"implicit"',
                  '"waypoints"', "[0.5, -1, 1]"):
         assert word in drawn, word
@@ -281,7 +284,7 @@ def _same(a, b) -> bool:
     return all(x == y or (math.isnan(x) and math.isnan(y)) for x, y in zip(a, b, strict=True))
 
 
-@pytest.mark.parametrize("name", list(LAWS))
+@pytest.mark.parametrize("name", JOINT_LAWS)
 def test_every_registered_law_has_its_own_branch_in_the_native_dispatch(name):
     """law_message and law_torque (what the native callback calls) reach this law's own kernels: a
     law registered without a branch gets NaN there, and the run stops instead of running another law."""

@@ -20,7 +20,8 @@ ROWS = 1  # then COUNT rows of (t, the offset's dim components)
 def pack(operator, dim: int = 2) -> list[float]:
     from telesurg.operator import spatial
 
-    rows = [v for row in operator.waypoints for v in (row[0], *spatial(row[1:], dim))]
+    # a 7-column row's last three are the handle's orientation (telesurg.control.task.hand_torque)
+    rows = [v for row in operator.waypoints for v in (row[0], *spatial(row[1:4] if len(row) == 7 else row[1:], dim))]
     return [float(len(operator.waypoints)), *rows]
 
 
