@@ -89,6 +89,7 @@ ARM_CASES = {
     # name: (named scenario, target on the logged run, target on the run without a log)
     "twin-PSM pd (psm-palpation)": ("psm-palpation", "target <= 1.3x", None),
     "twin-panda adaptive (panda-teleop)": ("panda-teleop", None, "target <= 2x"),
+    "MTM to PSM task_pf (dvrk-palpation)": ("dvrk-palpation", "target <= 1.5x", None),
 }
 
 

@@ -13,6 +13,7 @@ import pytest
 from telesurg import linalg
 from telesurg.control import TASK_LAWS
 from telesurg.control import task as T
+from telesurg.library import resolve
 from telesurg.mcaplog import read_state_log
 from telesurg.runner import installed, simulate
 from telesurg.scenario import load_scenario
@@ -406,3 +407,36 @@ def test_an_arm_file_without_a_tip_site_is_refused(tmp_path):
     code, _, err = cli(*["run", "--set", 'controller.law="task_pf"', "--set", f'slave.arm="{xml}"',
                             "--set", 'master.arm="mtm"', "--out", str(tmp_path / "x")])
     assert code == 2 and "tip" in err and len(err.strip().splitlines()) == 1
+
+
+# -- the named scenarios ------------------------------------------------------------------------------
+
+def test_dvrk_palpation_presses_about_5_mm_and_feeds_the_force_back(tmp_path):
+    s = load_scenario(resolve("dvrk-palpation"), [])
+    simulate(s, tmp_path / "p", progress=False, scene=False)
+    summary = json.loads((tmp_path / "p" / "summary.json").read_text())
+    assert summary["status"] == "ok"
+    assert 4e-3 < summary["tissue"]["peak_penetration"] < 1.2e-2
+    assert summary["task"]["tracking_rms_mm"] < 1.5 and summary["task"]["rcm_drift_peak_mm"] < 1e-9
+    fm = np.asarray(read_state_log(tmp_path / "p").fields["task.feedback_force"])
+    assert fm[:, 2].max() > 3.0  # the surgeon feels the tissue push the handle up, 5x scaled
+
+
+def test_dvrk_lindbergh_clutches_twice_for_three_strokes(tmp_path):
+    s = load_scenario(resolve("dvrk-lindbergh"), [])
+    simulate(s, tmp_path / "l", progress=False, scene=False)
+    summary = json.loads((tmp_path / "l" / "summary.json").read_text())
+    tip = np.asarray(read_state_log(tmp_path / "l").fields["slave.tip"])
+    assert summary["status"] == "ok" and summary["task"]["clutch_count"] == 2
+    assert tip[:, 0].max() - tip[0, 0] > 0.02  # 3 strokes of 8 mm from one 4 cm of console
+
+
+def test_dvrk_ring_path_follows_the_scaled_path_within_a_tenth_of_a_mm(tmp_path):
+    """The mapping's tolerance on a 3-D path with the wrist turning, over the LAN's 2 ms and jitter:
+    the tip within 0.1 mm of its target p* throughout (the OSC's lag at 50 rad/s)."""
+    s = load_scenario(resolve("dvrk-ring-path"), [])
+    simulate(s, tmp_path / "r", progress=False, scene=False)
+    summary = json.loads((tmp_path / "r" / "summary.json").read_text())
+    assert summary["task"]["tracking_peak_mm"] < 0.1 and summary["task"]["orientation_peak_deg"] < 0.5
+    target = np.asarray(read_state_log(tmp_path / "r").fields["task.target"])
+    assert np.ptp(target, axis=0).min() > 0.005  # a path in all three axes
