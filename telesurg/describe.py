@@ -112,6 +112,10 @@ def arm_name(name: str) -> str:
 def arms(s: Scenario) -> str:
     if s.master.arm == s.slave.arm == "planar2":
         return "planar2 on both sides: the paper's 2-link planar arm"
+    if s.task_space:
+        return (f"master {arm_name(s.master.arm)} ({len(s.master.q0)} joints), slave {arm_name(s.slave.arm)} "
+                f"({len(s.slave.q0)} joints), coupled at their tips: motion scale {s.teleop.scale:g}, "
+                f"{s.teleop.orientation} orientation")
     return f"master {arm_name(s.master.arm)}, slave {arm_name(s.slave.arm)} ({len(s.slave.q0)} joints each)"
 
 

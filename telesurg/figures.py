@@ -6,6 +6,13 @@ penetration (unilateral), the tissue force |F_e| against metrics.force_limit
 with the lost packets marked. Fig. 9 (parameter estimates) is drawn only for
 a law that logs theta_hat (the adaptive one).
 
+A task-space run (MODELS.md 8: task_pf, task_pp, task_wave) couples two
+different arms at their tips: its joint figures draw each side with its own
+joints and units, the joint errors (Figs. 5 and 7, which compare joints) give
+way to TASK_FIGURES (the tip against its target p*, the tracking and
+orientation errors; the rendered force F_m against -k_f R^T F_e), and the
+clutch's pressed intervals are shaded on every plot against time.
+
 Everything here reads a :class:`telesurg.mcaplog.StateLog` (and the scenario
 it holds); nothing touches the simulator, so a log sent by a colleague gives
 the same figures.
@@ -50,17 +57,58 @@ FIGURES = {
     "tissue_force": "Tissue force |F_e| against the force limit",
     "network_ages": "Network: sample ages, lost packets marked",
 }
+#: A task-space run's own figures (MODELS.md 8), drawn instead of Figs. 5 and 7.
+TASK_FIGURES = {
+    "task_tracking": "Task space: the slave tip against its target p*",
+    "task_feedback": "Force feedback: F_m against -k_f R^T F_e",
+}
 LIMIT, LOST = "#b8860b", "#7a1fa2"
+CLUTCH = "0.55"  # the clutch's pressed intervals, shaded
+#: Figures whose x axis is not time: no clutch shading.
+NOT_AGAINST_TIME = ("tip_paths", "tissue_hysteresis")
 
 
-def joint_units(log: StateLog, unit: str) -> list[str]:
-    """Each joint's unit: ``unit`` (rad, rad/s), or its metric twin for a slide joint of an MJCF arm."""
+def joint_units(log: StateLog, unit: str, side: str = "slave") -> list[str]:
+    """Each joint's unit on one side: ``unit`` (rad, rad/s), or its metric twin for a slide joint of an
+    MJCF arm."""
     from telesurg.arms.binding import bind
 
-    return list(bind(log.scenario(), "slave").file.units(unit))
+    return list(bind(log.scenario(), side).file.units(unit))
+
+
+def task_space(log: StateLog) -> bool:
+    """Whether the log's run used a task-space law (MODELS.md 8): its arms are coupled at their tips."""
+    return log.scenario().task_space and "task.target" in log.fields
+
+
+def clutch_intervals(log: StateLog) -> list[tuple[float, float]]:
+    """The logged intervals with the clutch pressed (task.clutch = 1), each from its first pressed
+    sample to the next sample released (or the log's end)."""
+    if "task.clutch" not in log.fields:
+        return []
+    pressed = np.asarray(log["task.clutch"]).reshape(-1) != 0
+    edges = np.flatnonzero(np.diff(np.concatenate(([0], pressed.astype(np.int8), [0]))))
+    t = log.t
+    return [(float(t[a]), float(t[min(b, len(t) - 1)])) for a, b in zip(edges[::2], edges[1::2])]
+
+
+def shade_clutch(ax, intervals: list[tuple[float, float]], label: bool = False) -> None:
+    """Shade the clutch's pressed intervals on an axis against time."""
+    for i, (t0, t1) in enumerate(intervals):
+        ax.axvspan(t0, t1, color=CLUTCH, alpha=0.18, linewidth=0,
+                   label="clutch pressed" if label and i == 0 else None)
+
+
+def force_scale(log: StateLog) -> float:
+    """k_f,eff of a task-space run: teleop.scale for task_wave, else force_scale (default 1/scale),
+    as summary.json's task.force_scale."""
+    s = log.scenario()
+    return s.teleop.scale if s.controller.law == "task_wave" else s.teleop.resolved_force_scale
 
 
 def _joint_pair(log: StateLog, title: str, master: np.ndarray, slave: np.ndarray, unit: str):
+    if task_space(log) or master.shape[1] != slave.shape[1]:
+        return _joint_sides(log, title, master, slave, unit)
     n = master.shape[1]
     units = joint_units(log, unit)
     if n == 2:
@@ -83,6 +131,37 @@ def _joint_pair(log: StateLog, title: str, master: np.ndarray, slave: np.ndarray
         ax.set_xlabel("time (s)")
     fig.suptitle(title)
     return fig
+
+
+def _joint_sides(log: StateLog, title: str, master: np.ndarray, slave: np.ndarray, unit: str):
+    """Two different arms (a task-space run): the master's joints in the left column, the slave's in the
+    right, each with its own count, names and units, each column filling the height."""
+    from telesurg.arms.binding import bind
+
+    scenario = log.scenario()
+    rows = max(master.shape[1], slave.shape[1])
+    fig = plt.figure(figsize=(FIGURE_SIZE[0], 0.95 * rows + 0.8), layout="constrained")
+    columns = fig.subfigures(1, 2, wspace=0.04)
+    symbol = r"\dot q" if "/s" in unit else "q"
+    for sub, (side, values, color) in zip(columns, (("master", master, MASTER), ("slave", slave, SLAVE))):
+        units, names = joint_units(log, unit, side), bind(scenario, side).file.joint_names
+        n = values.shape[1]
+        axes = sub.subplots(n, 1, sharex=True, squeeze=False)[:, 0]
+        for j, ax in enumerate(axes):
+            ax.plot(log.t, values[:, j], color=color, linewidth=1.1)
+            ax.set_title(f"{j + 1}: {names[j] if j < len(names) else 'joint'}", loc="left", fontsize=7,
+                         pad=2, color="0.3")
+            ax.set_ylabel(f"${symbol}_{{{j + 1}}}$ ({units[j]})", fontsize=8)
+            ax.tick_params(labelsize=7)
+        axes[-1].set_xlabel("time (s)")
+        sub.suptitle(f"{side}: {describe_arm(scenario, side)}, {n} joints", fontsize=9)
+    fig.suptitle(title)
+    return fig
+
+
+def describe_arm(scenario, side: str) -> str:
+    name = getattr(scenario, side).arm
+    return Path(name).name if name.lower().endswith(".xml") else name
 
 
 def _errors(log: StateLog, title: str, error: np.ndarray, unit: str, symbol: str):
@@ -164,6 +243,8 @@ def _link_masses(log: StateLog, title: str):
 
 
 def _tip_paths(log: StateLog, title: str):
+    if task_space(log):
+        return _task_tip_paths(log, title)
     fig, ax = plt.subplots(figsize=FIGURE_SIZE)
     spatial = log["master.tip"].shape[1] == 3
     vertical = 2 if spatial else 1  # an MJCF arm's tip is (x, y, z): drawn in the world's x-z plane
@@ -176,6 +257,30 @@ def _tip_paths(log: StateLog, title: str):
     ax.set_xlabel("x, from the mount (m)" if spatial else "horizontal, from the shoulder (m)")
     ax.set_ylabel("z, vertical (m)" if spatial else "vertical (m)")
     ax.legend(loc="best", ncol=3)
+    ax.set_title(title)
+    return fig
+
+
+def _task_tip_paths(log: StateLog, title: str):
+    """Two arms apart, at different scales: each tip's path from its start in the world's x-z plane (mm),
+    the master's mapped as the slave's target is, s R (p_m - p_m(0)), with the target p* beside them."""
+    s = log.scenario()
+    registration = np.asarray(s.teleop.registration, dtype=float)
+    master = s.teleop.scale * (log["master.tip"] - log["master.tip"][0]) @ registration.T
+    slave = log["slave.tip"] - log["slave.tip"][0]
+    target = log["task.target"] - log["slave.tip"][0]
+    fig, ax = plt.subplots(figsize=FIGURE_SIZE)
+    for path, color, style, label in ((master, MASTER, "-", f"master tip, {s.teleop.scale:g} R (p_m - p_m(0))"),
+                                      (target, "0.45", ":", "target p* - p_s(0)"),
+                                      (slave, SLAVE, "--", "slave tip, p_s - p_s(0)")):
+        xz = path[:, [0, 2]] * 1e3
+        ax.plot(xz[:, 0], xz[:, 1], color=color, linestyle=style, label=label)
+        ax.plot(*xz[-1], "s", color=color, markersize=5)
+    ax.plot(0.0, 0.0, "o", color="0.2", markersize=5, label="start (squares: ends)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x, from the start (mm)")
+    ax.set_ylabel("z, vertical, from the start (mm)")
+    ax.legend(loc="best", fontsize=7)
     ax.set_title(title)
     return fig
 
@@ -315,21 +420,124 @@ def _network(log: StateLog, title: str):
     return fig
 
 
+def _span_at_least(ax, span: float) -> None:
+    """Widen an axis's y range to at least ``span`` about its middle: a still coordinate reads as still,
+    not as magnified noise."""
+    lo, hi = ax.get_ylim()
+    if hi - lo < span:
+        mid = 0.5 * (lo + hi)
+        ax.set_ylim(mid - 0.5 * span, mid + 0.5 * span)
+
+
+def _task_tracking(log: StateLog, title: str):
+    """Left: the slave tip p_s against its target p* per world axis (mm). Right: |e_p| (mm), the
+    orientation error (deg) and the RCM's drift (mm)."""
+    intervals = clutch_intervals(log)
+    tip, target = log["slave.tip"] * 1e3, log["task.target"] * 1e3
+    error = np.linalg.norm(log["sync_error"], axis=1) * 1e3
+    orientation = np.degrees(np.asarray(log["task.orientation_error"]).reshape(-1))
+    drift = np.asarray(log["task.rcm_drift"]).reshape(-1) * 1e3
+    fig, grid = plt.subplots(3, 2, figsize=(FIGURE_SIZE[0] * 1.15, 6.2), sharex=True)
+    for j, axis in enumerate(("x", "y", "z (up)")):
+        ax = grid[j, 0]
+        shade_clutch(ax, intervals, label=j == 0)
+        ax.plot(log.t, target[:, j], color=MASTER, label="target $p^*$")
+        ax.plot(log.t, tip[:, j], color=SLAVE, linestyle="--", label="slave tip $p_s$")
+        ax.set_ylabel(f"{axis} (mm)")
+        _span_at_least(ax, 2.0)
+        ax.ticklabel_format(axis="y", useOffset=False)
+        if j == 0:
+            ax.legend(loc="best", fontsize=7)
+    panels = ((error, r"$|e_p| = |p^* - p_s|$ (mm)", SLAVE, "tracking error"),
+              (orientation, "orientation error (deg)", MASTER,
+               rf"angle of $R_s^T R^*$, peak {orientation.max():.3g} deg" if orientation.size else ""),
+              (drift, "RCM drift (mm)", "0.3",
+               f"the RCM's distance from the shaft axis, peak {drift.max():.2g} mm" if drift.size else ""))
+    for ax, (values, label, color, legend) in zip(grid[:, 1], panels):
+        shade_clutch(ax, intervals)
+        ax.plot(log.t, values, color=color, label=legend)
+        ax.set_ylabel(label)
+        ax.set_ylim(bottom=0.0, top=max(ax.get_ylim()[1], 1e-3) * 1.15)
+        ax.legend(loc="upper right", fontsize=7)
+    for ax in grid[-1]:
+        ax.set_xlabel("time (s)")
+    grid[0, 0].set_title("tip against target, world axes from the slave's mount", fontsize=9)
+    rms = float(np.sqrt(np.mean(error * error))) if error.size else float("nan")
+    grid[0, 1].set_title(f"errors: rms $|e_p|$ {rms:.3g} mm, peak {error.max():.3g} mm", fontsize=9)
+    scale = log.scenario().teleop.scale
+    fig.suptitle(f"{title} (motion scale {scale:g})")
+    return fig
+
+
+def _task_feedback(log: StateLog, title: str):
+    """Per world axis of the master: the force it renders F_m against -k_f R^T F_e (= F_m less the
+    logged feedback error), then the error's magnitude."""
+    s = log.scenario()
+    intervals = clutch_intervals(log)
+    rendered = log["task.feedback_force"]
+    error = log["task.feedback_error"]
+    wanted = rendered - error  # -k_f R^T F_e,h: feedback_error = F_m + k_f R^T F_e,h
+    k_f = force_scale(log)
+    wave = s.controller.law == "task_wave"  # its two-port's own scaling: k_f,eff = s (MODELS.md 8)
+    k_name = "k_{f,eff}" if wave else "k_f"
+    fig, axes = plt.subplots(4, 1, figsize=(FIGURE_SIZE[0], 6.2), sharex=True)
+    for j, axis in enumerate(("x", "y", "z (up)")):
+        ax = axes[j]
+        shade_clutch(ax, intervals, label=j == 0)
+        ax.plot(log.t, wanted[:, j], color=SLAVE, label=rf"$-{k_name} R^T F_e$, the scaled tissue force")
+        ax.plot(log.t, rendered[:, j], color=MASTER, linestyle="--", label="$F_m$, rendered at the handle")
+        ax.set_ylabel(f"{axis} (N)")
+        _span_at_least(ax, 0.2)
+        if j == 0:  # above the plot: the forces fill it
+            ax.legend(loc="lower left", bbox_to_anchor=(0.0, 1.0), ncol=3, fontsize=7, borderaxespad=0.2)
+    magnitude = np.linalg.norm(error, axis=1)
+    ax = axes[-1]
+    shade_clutch(ax, intervals)
+    rms = float(np.sqrt(np.mean(magnitude * magnitude))) if magnitude.size else float("nan")
+    ax.plot(log.t, magnitude, color="0.25",
+            label=rf"$|F_m + {k_name} R^T F_e|$: rms {rms:.3g} N, peak {magnitude.max():.3g} N")
+    ax.set_ylabel("error (N)")
+    ax.set_ylim(bottom=0.0, top=max(ax.get_ylim()[1], 1e-3) * 1.15)
+    ax.legend(loc="upper right", fontsize=7)
+    ax.set_xlabel("time (s)")
+    off = "; force feedback off: $F_m$ = 0" if not s.teleop.force_feedback else ""
+    fig.suptitle(f"{title}, ${k_name}$ = {'s = ' if wave else ''}{k_f:.3g}{off}")
+    return fig
+
+
 def has_parameters(log: StateLog) -> bool:
     """Whether the log holds theta_hat (the adaptive law's estimates): what Fig. 9 plots."""
     return "master.theta_hat" in log.fields and "slave.theta_hat" in log.fields
 
 
+TASK_TITLES = {  # a task-space run's joint figures: two arms, each its own joints
+    "fig4_positions": "Joint positions of each arm",
+    "fig6_velocities": "Joint velocities of each arm",
+    "tip_paths": "Tip paths in the world's x-z plane, from their starts, the master's scaled",
+}
+
+
 def figure_title(log: StateLog, name: str) -> str:
     """A figure's title for this log: an MJCF arm's tip paths are in the world's x-z plane."""
+    if name in TASK_FIGURES:
+        return TASK_FIGURES[name]
+    if name in TASK_TITLES and task_space(log):
+        return TASK_TITLES[name]
     if name == "tip_paths" and log["master.tip"].shape[1] == 3:
         return "Tip paths in the world's x-z plane"
     return FIGURES[name]
 
 
 def figure_names(log: StateLog) -> list[str]:
-    """The FIGURES this log gives: all, less Fig. 9 when no estimates were logged."""
-    return [name for name in FIGURES if name != "fig9_parameters" or has_parameters(log)]
+    """The FIGURES this log gives: all, less Fig. 9 when no estimates were logged. A task-space run
+    gives TASK_FIGURES after its joint figures instead of Figs. 5 and 7 (joint errors)."""
+    names = [name for name in FIGURES if name != "fig9_parameters" or has_parameters(log)]
+    if task_space(log):
+        joint_errors = ("fig5_position_error", "fig7_velocity_error")
+        names = [name for name in names if name not in joint_errors]
+        at = names.index("fig6_velocities") + 1
+        names[at:at] = list(TASK_FIGURES)
+    return names
 
 
 def draw_figures(log: StateLog, out_dir: str | Path, fmt: Format = "png") -> list[Path]:
@@ -347,13 +555,19 @@ def draw_figures(log: StateLog, out_dir: str | Path, fmt: Format = "png") -> lis
         "tissue_hysteresis": lambda t: _hysteresis(log, t),
         "tissue_force": lambda t: _tissue_force(log, t),
         "network_ages": lambda t: _network(log, t),
+        "task_tracking": lambda t: _task_tracking(log, t),
+        "task_feedback": lambda t: _task_feedback(log, t),
     }
+    intervals = clutch_intervals(log) if task_space(log) else []
     paths = []
     with plt.rc_context(STYLE):
         for name in figure_names(log):
             fig = makers[name](figure_title(log, name))
             try:
-                fig.tight_layout()
+                if intervals and name not in NOT_AGAINST_TIME and name not in TASK_FIGURES:
+                    _shade_figure(fig, intervals)
+                if fig.get_layout_engine() is None:  # a figure of two arms' columns lays itself out
+                    fig.tight_layout()
                 path = out / f"{name}.{fmt}"
                 _save(fig, path, fmt)
             finally:
@@ -382,6 +596,20 @@ def draw_delay_sweep(curves: dict[float, tuple[np.ndarray, np.ndarray]], ultimat
         finally:
             plt.close(fig)
     return Path(path)
+
+
+def _shade_figure(fig, intervals: list[tuple[float, float]]) -> None:
+    """Shade the clutch's pressed intervals on every drawn axis of a figure against time, and say so."""
+    for ax in fig.axes:
+        if ax.axison and ax.get_label() != "<colorbar>":
+            lo, hi = ax.get_xlim()
+            shade_clutch(ax, intervals)
+            ax.set_xlim(lo, hi)
+    title = fig.get_suptitle()
+    if title:
+        fig.suptitle(f"{title} (shaded: clutch pressed)")
+    else:
+        fig.text(0.995, 0.005, "shaded: clutch pressed", ha="right", va="bottom", fontsize=7, color="0.35")
 
 
 def _save(fig, path: Path, fmt: str) -> None:

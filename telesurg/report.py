@@ -24,6 +24,12 @@ summary.json beside the log when it tells of this run, else recomputed from
 the log's samples (:func:`log_metrics`). report.md opens with what the run
 was (:mod:`telesurg.describe`).
 
+A task-space run (MODELS.md 8) couples two different arms at their tips, and
+its sync error is the tip's tracking error p* - p_s (m): its table gives the
+task metrics (tracking, orientation, force-feedback error, clutch presses, RCM
+drift) instead of the joint sync-error rows, and its report the tip's
+tracking instead of the joint state norm.
+
 Everything is computed from the MCAP log; nothing here runs the simulator
 except :func:`reproduce`, which runs the scenarios and then reads their logs
 like any other.
@@ -46,11 +52,13 @@ from telesurg import describe
 from telesurg.dynamics import theta_from_masses, tip_jacobian
 from telesurg.figures import (
     FIGURES,
+    TASK_FIGURES,
     Format,
     draw_delay_sweep,
     draw_figures,
     figure_title,
     force_magnitude,
+    force_scale,
     lost_packet_times,
     velocity_error,
 )
@@ -405,6 +413,31 @@ def log_metrics(log: StateLog) -> dict:
                        "final": [float(v) for v in e[-1]], "settling_time": settle},
         "theta_hat": theta, "tissue": tissue, "energy": energy, "network": network,
         "controller": {"law": s.controller.law, "margin": margin},
+        **({"task": task_metrics(log)} if s.task_space and "task.target" in log.fields else {}),
+    }
+
+
+def task_metrics(log: StateLog) -> dict:
+    """summary.json's "task" (MODELS.md 8) from the log's samples: the same samples summary.json
+    accumulates, but clutch presses are counted between logged samples."""
+    s = log.scenario()
+    tracking = np.linalg.norm(log["sync_error"], axis=1)
+    orientation = np.asarray(log["task.orientation_error"], dtype=float).reshape(-1)
+    feedback = np.linalg.norm(log["task.feedback_error"], axis=1)
+    clutch = np.asarray(log["task.clutch"]).reshape(-1) != 0
+    drift = np.asarray(log["task.rcm_drift"], dtype=float).reshape(-1)
+
+    def root_mean_square(v: np.ndarray) -> float:
+        return float(np.sqrt(np.mean(v * v)))
+
+    return {
+        "tracking_rms_mm": 1e3 * root_mean_square(tracking), "tracking_peak_mm": 1e3 * float(tracking.max()),
+        "orientation_rms_deg": math.degrees(root_mean_square(orientation)),
+        "orientation_peak_deg": math.degrees(float(orientation.max())),
+        "feedback_rms": root_mean_square(feedback), "feedback_peak": float(feedback.max()),
+        "force_scale": force_scale(log),
+        "clutch_count": int(clutch[0]) + int(np.sum(clutch[1:] & ~clutch[:-1])),
+        "rcm_drift_peak_mm": 1e3 * float(drift.max()), "scale": s.teleop.scale,
     }
 
 
@@ -446,14 +479,19 @@ def metrics_rows(m: dict, scenario: Scenario) -> list[tuple[str, str, str]]:
 
     e, tissue, energy = m["sync_error"], m["tissue"], m["energy"]
     unilateral = scenario.tissue.contact == "unilateral"
-    radians = bind(scenario, "slave").file.unit_label("rad")
-    settle = e.get("settling_time")
-    rows = [
-        ("RMS sync error", _number(e.get("rms"), radians), "per joint, over logged samples"),
-        ("final sync error", _number(e.get("final"), radians), f"at t = {scenario.simulation.duration:g} s "
-                                                               "(or where the log ends)"),
-        ("settling time", settling_text(e) if settle is None else _number(settle, "s"),
-         f"max_j abs(e_j) stays within {SETTLING_FRACTION:.0%} of max_j abs(e_j(0))"),
+    if scenario.task_space and isinstance(m.get("task"), dict):
+        rows = task_rows(m["task"], e, scenario)
+    else:
+        radians = bind(scenario, "slave").file.unit_label("rad")
+        settle = e.get("settling_time")
+        rows = [
+            ("RMS sync error", _number(e.get("rms"), radians), "per joint, over logged samples"),
+            ("final sync error", _number(e.get("final"), radians), f"at t = {scenario.simulation.duration:g} s "
+                                                                   "(or where the log ends)"),
+            ("settling time", settling_text(e) if settle is None else _number(settle, "s"),
+             f"max_j abs(e_j) stays within {SETTLING_FRACTION:.0%} of max_j abs(e_j(0))"),
+        ]
+    rows += [
         ("peak tissue force", _number(tissue["peak_force"], "N"), "max abs(F_e) over logged samples"),
         ("RMS tissue force", _number(tissue["rms_force"], "N"), "over logged samples"),
         ("time above the force limit", _number(tissue["time_above_limit"], "s"),
@@ -491,6 +529,37 @@ def metrics_rows(m: dict, scenario: Scenario) -> list[tuple[str, str, str]]:
     return rows
 
 
+def task_rows(k: dict, e: dict, scenario: Scenario) -> list[tuple[str, str, str]]:
+    """A task-space run's rows (MODELS.md 8) in place of the joint sync error's."""
+    final = e.get("final")
+    wave = scenario.controller.law == "task_wave"
+    k_f = "k_f,eff = s (task_wave)" if wave else "k_f"
+    clutched = (f"presses of the pedal, teleop.clutch = {[list(c) for c in scenario.teleop.clutch]} s"
+                if scenario.teleop.clutch else "presses of the pedal (teleop.clutch: none)")
+
+    def mm(value):
+        return None if value is None else [1e3 * float(v) for v in value]
+
+    return [
+        ("tip tracking error, RMS", _number(k.get("tracking_rms_mm"), "mm"),
+         "abs(e_p), e_p = p* - p_s, the slave tip against its target, over logged samples"),
+        ("tip tracking error, peak", _number(k.get("tracking_peak_mm"), "mm"), "max abs(e_p) over logged samples"),
+        ("final tip error", _number(mm(final), "mm"),
+         f"e_p per world axis at t = {scenario.simulation.duration:g} s (or where the log ends)"),
+        ("orientation error, RMS", _number(k.get("orientation_rms_deg"), "deg"),
+         "the angle of R_s^T R*, over logged samples"),
+        ("orientation error, peak", _number(k.get("orientation_peak_deg"), "deg"), "its max over logged samples"),
+        ("force-feedback error, RMS", _number(k.get("feedback_rms"), "N"),
+         f"abs(F_m + {k_f} R^T F_e,h), {k_f} = {_number(k.get('force_scale'))}"
+         + ("" if scenario.teleop.force_feedback else "; force feedback off, F_m = 0")),
+        ("force-feedback error, peak", _number(k.get("feedback_peak"), "N"), "its max over logged samples"),
+        ("clutch presses", _number(k.get("clutch_count")), clutched),
+        ("RCM drift, peak", _number(k.get("rcm_drift_peak_mm"), "mm"),
+         "max abs(x_rcm(t) - x_rcm(0)), the slave's remote centre (0 without an rcm site)"),
+        ("motion scale", _number(k.get("scale")), "s in p* = a_s + s R (p_m - a_m)"),
+    ]
+
+
 def metrics_markdown(m: dict, source: str, scenario: Scenario) -> str:
     lines = ["## Metrics", "", f"From {source}.", "", "| metric | value | definition |", "|---|---|---|"]
     lines += [f"| {a} | {b} | {c} |" for a, b, c in metrics_rows(m, scenario)]
@@ -499,8 +568,21 @@ def metrics_markdown(m: dict, source: str, scenario: Scenario) -> str:
 
 def description_markdown(scenario: Scenario) -> str:
     lines = ["## The run", "", "| | |", "|---|---|"]
-    lines += [f"| {what} | {text} |" for what, text in describe.describe(scenario)]
+    rows = describe.describe(scenario)
+    if scenario.task_space:  # two different arms, each with its own joints, coupled at their tips
+        rows = [(what, task_arms(scenario) if what == "arms" else text) for what, text in rows]
+    lines += [f"| {what} | {text} |" for what, text in rows]
     return "\n".join(lines) + "\n"
+
+
+def task_arms(scenario: Scenario) -> str:
+    """A task-space run's arms: each side's own joint count, and the mapping between their tips."""
+    from telesurg.arms.binding import bind
+
+    t = scenario.teleop
+    sides = ", ".join(f"{side} {describe.arm_name(getattr(scenario, side).arm)} ({bind(scenario, side).n} joints)"
+                      for side in ("master", "slave"))
+    return f"{sides}, coupled at their tips: motion scale {t.scale:g}, {t.orientation} orientation (MODELS.md 8)"
 
 
 def not_judged_note(scenario: Scenario) -> str:
@@ -531,7 +613,7 @@ class Report:
 def report_files() -> list[str]:
     """Every file report and reproduce write into their directory, in every format: what a new report
     removes first, as stale, and what an interrupted one removes again."""
-    stems = [*FIGURES, "theorem1_delay_sweep"]
+    stems = [*FIGURES, *TASK_FIGURES, "theorem1_delay_sweep"]
     return ["report.md"] + [f"{stem}.{fmt}" for stem in stems for fmt in ("png", "svg", "pdf")]
 
 
@@ -562,9 +644,13 @@ def report_run(run: str | Path, out_dir: str | Path, fmt: Format = "png") -> Rep
     with _all_or_nothing(out), np.errstate(all="ignore"):
         figures = draw_figures(log, out, fmt)
         metrics, source = run_metrics(log, path)
-        norm = state_norm_of(log)
-        extra = (f"State norm: peak {norm.max():.3g} at t = {log.t[int(norm.argmax())]:.3g} s, "
-                 f"ultimate sup (final {ULTIMATE_WINDOW:g} s) {norm[final_window(log.t)].max():.3g}.")
+        if s.task_space:  # two arms of different joints: the joint state norm means nothing
+            norm = None
+            extra = task_extra(log)
+        else:
+            norm = state_norm_of(log)
+            extra = (f"State norm: peak {norm.max():.3g} at t = {log.t[int(norm.argmax())]:.3g} s, "
+                     f"ultimate sup (final {ULTIMATE_WINDOW:g} s) {norm[final_window(log.t)].max():.3g}.")
         reason = status.claims_note()
         if not status.finished:
             headline = f"{reason[0].upper()}{reason[1:]}" + (": every verdict is n/a." if s.paper_law else ".")
@@ -589,6 +675,14 @@ def report_run(run: str | Path, out_dir: str | Path, fmt: Format = "png") -> Rep
         path_md = write_text_atomic(out / "report.md", text)
     return Report(claims, figures, path_md, status=status, metrics=metrics, metrics_source=source,
                   law=s.controller.law, paper=s.paper_law)
+
+
+def task_extra(log: StateLog) -> str:
+    """A task-space run's tracking in words, in place of the joint state norm."""
+    error = np.linalg.norm(log["sync_error"], axis=1) * 1e3
+    final = error[final_window(log.t)]
+    return (f"Tip tracking: peak abs(e_p) {error.max():.3g} mm at t = {log.t[int(error.argmax())]:.3g} s, "
+            f"max over the final {ULTIMATE_WINDOW:g} s {final.max():.3g} mm (e_p = p* - p_s, MODELS.md 8).")
 
 
 def _finished_logs_only(out: Path) -> None:
