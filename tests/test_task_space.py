@@ -9,6 +9,7 @@ import math
 import mujoco
 import numpy as np
 import pytest
+from _cli import cli
 
 from telesurg import linalg
 from telesurg.control import TASK_LAWS
@@ -17,8 +18,6 @@ from telesurg.library import resolve
 from telesurg.mcaplog import read_state_log
 from telesurg.runner import installed, simulate
 from telesurg.scenario import load_scenario
-
-from _cli import cli
 
 MTM_PSM = ['master.arm="mtm"', 'slave.arm="psm"', 'simulation.integrator="implicitfast"']
 NO_TISSUE = ['tissue.contact="unilateral"', "tissue.surface_offset=-1.0"]  # the surface 1 m below: no contact
@@ -164,7 +163,8 @@ def test_the_orientation_target_is_absolute_and_starts_at_the_slave_pose(tmp_pat
                                     "channel.backward_delay=0.0"])
     F = log.fields
     wxyz = lambda q: Rotation.from_quat(np.asarray(q)[:, [1, 2, 3, 0]])  # noqa: E731
-    rm, rs, target = wxyz(F["master.tip_quaternion"]), wxyz(F["slave.tip_quaternion"]), wxyz(F["task.target_quaternion"])
+    rm, rs = wxyz(F["master.tip_quaternion"]), wxyz(F["slave.tip_quaternion"])
+    target = wxyz(F["task.target_quaternion"])
     align = rm[0].inv() * rs[0]
     assert (target * (rm * align).inv()).magnitude().max() < 1e-9
     assert np.degrees((rm[-1] * rm[0].inv()).magnitude()) > 5.0  # the hand turned the handle
@@ -234,7 +234,8 @@ def test_the_jaw_follows_the_scaled_grip(tmp_path):
                                     "teleop.grip=[[0, 0.5], [0.5, 0.9]]", "teleop.gripper_scale=1.2",
                                     "channel.forward_delay=0.01", "channel.backward_delay=0.01"])
     F = log.fields
-    grip, jaw_target, jaw = np.asarray(F["master.q"])[:, 7], np.asarray(F["task.jaw_target"]), np.asarray(F["slave.q"])[:, 6]
+    grip, jaw_target = np.asarray(F["master.q"])[:, 7], np.asarray(F["task.jaw_target"])
+    jaw = np.asarray(F["slave.q"])[:, 6]
     # the jaw target at k is k_g x the gripper angle the master sent at k - 10 (rows every 10 steps)
     assert np.allclose(jaw_target[1:], 1.2 * grip[:-1], atol=1e-15)
     assert abs(jaw[-1] - 1.2 * grip[-1]) < 0.05
@@ -349,7 +350,8 @@ def random_task_scenario(rng, index):
             'tissue.contact="unilateral"', f"tissue.surface_offset={pick([-0.002, 0.001])}",
             f'tissue.model="{pick(["hunt_crossley", "kelvin_voigt", "elastic"])}"',
             f"tissue.friction={pick([0.0, 0.3])}", 'operator.intent="waypoints"',
-            "operator.waypoints=[[0, 0, 0, 0, 0, 0, 0], [0.1, 0.01, 0, -0.02, 0, 0.1, 0], [0.3, 0, 0.01, -0.03, 0, 0, 0.2]]",
+            "operator.waypoints=[[0, 0, 0, 0, 0, 0, 0], [0.1, 0.01, 0, -0.02, 0, 0.1, 0], "
+            "[0.3, 0, 0.01, -0.03, 0, 0, 0.2]]",
             f"channel.forward_delay={delay}", f"channel.backward_delay={delay}", 'channel.jitter="normal"',
             "channel.jitter_scale=0.002", f'channel.loss="{pick(["none", "bernoulli"])}"', "channel.loss_rate=0.1",
             f"channel.seed={int(rng.integers(1000))}", "teleop.grip=[[0, 0.5], [0.2, 0.8]]"]
