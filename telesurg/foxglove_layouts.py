@@ -4,7 +4,10 @@ A layout's plots name fields of ``/telesurg/state`` by index (``master.q[3]``;
 a plot of ``q[:]`` would join every joint into one line), so a layout is made
 for a run's shape: n joints per arm, a planar (x, y) or spatial (x, y, z) tip,
 and which estimates the law logs. :func:`layout` builds one of the five kinds;
-``telesurg layout RUN`` writes it for a logged run. The layouts shipped in
+``telesurg layout RUN`` writes it for a logged run. A task-space run (MODELS.md 8:
+the arms coupled at their tips, not their joints) gets the task layout in place of
+the run's: the target p* and the slave's tip per axis, the tip and orientation
+errors, the rendered force against its error, and the clutch (:func:`_task`). The layouts shipped in
 ``docs/`` are this module's output for the paper's planar2 run
 (``python -m telesurg.foxglove_layouts docs`` writes them;
 tests/test_foxglove_layout.py checks they are). Panel types and settings keys
@@ -19,6 +22,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 KINDS = ("run", "network", "tissue", "sweep_run", "operator")
+#: The run layout of a task-space run (RunShape.task): ``layout("run", shape)`` gives it for such a shape.
+#: Not one of KINDS: it is not shipped in docs/ (the paper run is joint-space).
+TASK_KIND = "task"
 #: The file each kind is shipped as in docs/ (and written as by default).
 FILE_NAMES = {"run": "foxglove_layout.json", **{k: f"foxglove_{k}_layout.json" for k in KINDS[1:]}}
 
@@ -44,6 +50,8 @@ class RunShape:
             theta): the plot of estimates then shows each body's mass; 0 for planar2's 3 parameters.
         camera: the 3D panel's (distance, target offset) in metres, framing both arms and the tissue.
         units: each joint's unit ("rad" for a hinge, "m" for a slide), the slave's order; () is all rad.
+        task: a task-space law (MODELS.md 8): ``sync_error`` is the tip's error p* - p_s (x, y, z in m),
+            and the state has a ``task`` object (target, errors, rendered force, clutch).
     """
 
     joints: tuple[int, int] = (2, 2)
@@ -52,6 +60,7 @@ class RunShape:
     bodies: tuple[int, int] = (0, 0)
     camera: tuple[float, tuple[float, float, float]] = (3.25, (-0.03, 0.0, -0.2))
     units: tuple[str, ...] = ()
+    task: bool = False
 
     def unit(self, joint: int) -> str:
         return self.units[joint] if joint < len(self.units) else "rad"
@@ -128,6 +137,8 @@ def axis_names(dim: int) -> tuple[str, ...]:
 
 
 def sync_error(shape: RunShape, title: str) -> dict:
+    if shape.task:  # the tip's error p* - p_s, per world axis
+        return tip_error()
     n = shape.joints[1]
     unit = shape.units_label()
     return plot(title.replace("(rad)", f"({unit})"),
@@ -170,6 +181,15 @@ def tips(shape: RunShape) -> dict:
     return plot("Tips: master (blue) and slave (orange), per axis (m from each arm's mount)", paths, "m")
 
 
+TARGET = "#2eb845"
+AXIS_COLOURS = ("#e53935", "#43a047", "#1e88e5")  # x, y, z where each axis is one line
+
+
+def tip_error() -> dict:
+    return plot("Tip tracking error p* - p_s, per axis (m)",
+                [series(f"{TOPIC}.sync_error[{i}]", f"e {a}", AXIS_COLOURS[i]) for i, a in enumerate("xyz")], "m")
+
+
 def tissue_force() -> dict:
     return plot("Tissue force |F_e| against metrics.force_limit (red) (N)",
                 [series("/telesurg/tissue.force", "|F_e|", "#2878eb"),
@@ -183,9 +203,13 @@ def ages(title: str) -> dict:
 
 # -- layouts --------------------------------------------------------------------------------------
 def layout(kind: str, shape: RunShape = PAPER) -> dict:
-    """The layout of ``kind`` (one of KINDS) for a run of ``shape``, as Foxglove imports it."""
-    if kind not in KINDS:
+    """The layout of ``kind`` (one of KINDS, or TASK_KIND) for a run of ``shape``, as Foxglove imports it.
+
+    The run layout of a task-space run (``shape.task``) is the task layout."""
+    if kind not in KINDS and kind != TASK_KIND:
         raise ValueError(f"layout kind {kind!r}: one of {', '.join(KINDS)}")
+    if kind == "run" and shape.task:
+        kind = TASK_KIND
     camera = shape.camera if shape != PAPER or kind == "run" else OTHER_CAMERA
     panels, tree = globals()[f"_{kind}"](shape, camera)
     return {"configById": panels, "globalVariables": {}, "userNodes": {}, "playbackConfig": {"speed": 1.0},
@@ -218,6 +242,36 @@ def _run(shape: RunShape, camera) -> tuple[dict, dict]:
     tree = split("row", split("column", "3D!scene", "RosOut!events", 74),
                  split("column", tiled(joints), rest, share), 55)
     return panels, tree
+
+
+def _task(shape: RunShape, camera) -> tuple[dict, dict]:
+    """A task-space run (MODELS.md 8): the slave's tip against its target p* per axis, the tip and
+    orientation errors, the force the master renders F_m against its error F_m + k_f R^T F_e (message
+    paths cannot subtract one field from another, so the error is plotted, not -k_f R^T F_e), the clutch."""
+    panels = {"3D!scene": scene(camera), "RosOut!events": EVENTS}
+    targets = []
+    for i, a in enumerate("xyz"):
+        targets.append(f"Plot!target_{a}")
+        panels[targets[-1]] = plot(f"{a}: target p* (green), tip (orange) (m)",
+                                   [series(f"{TOPIC}.task.target[{i}]", f"p* {a}", TARGET),
+                                    series(f"{TOPIC}.slave.tip[{i}]", f"tip {a}", SLAVE)], "m")
+    panels["Plot!tip_error"] = tip_error()
+    panels["Plot!orientation_error"] = plot("Orientation error |e_o| of the tip against R* (rad)",
+                                            [series(f"{TOPIC}.task.orientation_error", "|e_o|", "#8e24aa")],
+                                            "rad", legend=False)
+    panels["Plot!force_feedback"] = plot(
+        "Force feedback F_m (green) and its error F_m + k_f R^T F_e (blue; the scaled -k_f R^T F_e is F_m - error) (N)",
+        [series(f"{TOPIC}.task.feedback_force[{i}]", f"F_m {a}", F_H_SHADES[i]) for i, a in enumerate("xyz")]
+        + [series(f"{TOPIC}.task.feedback_error[{i}]", f"error {a}", F_E_SHADES[i]) for i, a in enumerate("xyz")],
+        "N")
+    held = {**series(f"{TOPIC}.task.held_clutch", "held", SLAVE), "lineSize": 4}  # under the master's line
+    panels["Plot!clutch"] = plot("Clutch (1: pressed), the master's and the slave's held",
+                                 [held, series(f"{TOPIC}.task.clutch", "pressed", MASTER)], "",
+                                 minYValue=-0.1, maxYValue=1.1)
+    errors = split("row", "Plot!tip_error", "Plot!orientation_error", 60)
+    right = split("column", tiled(targets, 3), split("column", errors, "Plot!force_feedback", 50), 36)
+    left = split("column", "3D!scene", split("row", "Plot!clutch", "RosOut!events", 50), 66)
+    return panels, split("row", left, right, 46)
 
 
 def _network(shape: RunShape, camera) -> tuple[dict, dict]:
@@ -318,9 +372,9 @@ def camera_for(model) -> tuple[float, tuple[float, float, float]]:
     return distance, tuple(round(float(v), 3) for v in model.stat.center)
 
 
-def shape_of(state: dict, model=None, units: tuple[str, ...] = ()) -> RunShape:
-    """A run's shape from its first /telesurg/state message, (for an MJCF arm's camera) its model and
-    its slave's joint units."""
+def shape_of(state: dict, model=None, units: tuple[str, ...] = (), task: bool = False) -> RunShape:
+    """A run's shape from its first /telesurg/state message, (for an MJCF arm's camera) its model,
+    its slave's joint units and whether its law is a task-space one (Scenario.task_space)."""
     sides = (state["master"], state["slave"])
     joints = tuple(len(s["q"]) for s in sides)
     estimates = tuple(len(s.get("theta_hat", ())) for s in sides)
@@ -329,11 +383,13 @@ def shape_of(state: dict, model=None, units: tuple[str, ...] = ()) -> RunShape:
         return RunShape(joints, 2, estimates, (0, 0), PAPER.camera)
     bodies = tuple((e - n) // 10 if e > n and (e - n) % 10 == 0 else 0 for e, n in zip(estimates, joints))
     camera = camera_for(model) if model is not None else PAPER.camera
-    return RunShape(joints, 3, estimates, bodies, camera, tuple(units))
+    return RunShape(joints, 3, estimates, bodies, camera, tuple(units), task)
 
 
 def for_log(path: str | Path, kind: str = "run") -> dict:
-    """The layout of ``kind`` for a logged run (a run directory or its run.mcap); LogError if unreadable."""
+    """The layout of ``kind`` for a logged run (a run directory or its run.mcap); LogError if unreadable.
+
+    The run layout of a run whose scenario is task-space (Scenario.task_space) is the task layout."""
     from telesurg.arms.binding import bind
     from telesurg.mcaplog import logged_model, read_state_log, resolve_log_path, scenario_of
 
@@ -342,8 +398,10 @@ def for_log(path: str | Path, kind: str = "run") -> dict:
                     "theta_hat": log.fields.get(f"{side}.theta_hat", [()])[0]} for side in ("master", "slave")}
     spatial = len(state["master"]["tip"]) == 3
     model = logged_model(log.attachments, log.metadata) if spatial else None
-    units = bind(scenario_of(log, resolve_log_path(path)), "slave").file.units() if spatial else ()
-    return layout(kind, shape_of(state, model, units))
+    scenario = scenario_of(log, resolve_log_path(path)) if spatial else None
+    units = bind(scenario, "slave").file.units() if spatial else ()
+    task = scenario is not None and scenario.task_space
+    return layout(kind, shape_of(state, model, units, task))
 
 
 def write(target: Path, value: dict) -> None:

@@ -15,6 +15,14 @@ every frame); the external force on each tip as an arrow (F_h on the master,
 like the Foxglove scene); an overlay with sim time, delays and
 |sync_error|.
 
+A task-space run (MODELS.md 8: the master console and the instrument are
+different machines, coupled at their tips) is shown from two cameras unless
+--camera names one: the slave's tip at the tissue, close, filling the frame
+(the palpation, a few mm, would be a few pixels in the whole scene), and the
+master in an inset (:class:`TaskViews`); its overlay has the tip's tracking
+error in mm, the orientation error, the force the master renders and the
+clutch.
+
 Layout: I/O on top (render_video, the encoder), MuJoCo glue below
 (OffscreenScene), pure maths at the bottom.
 """
@@ -73,6 +81,23 @@ DENT_RADIUS = 0.055  # m, standard deviation of the drawn dent around the slave 
 PLANAR_HALF_WIDTH = 0.24  # m, models/scene.xml's tissue height field: the sizes above are for it
 #: The tissue surface's colour flushes with a(t): this much brighter at its peak, darker at its trough.
 PULSE_GAIN = 0.22
+#: A task-space run's views (TaskViews): the close camera's distance from the slave's tip in half-widths
+#: of the tissue (TIP_VIEW_DISTANCE_NO_TISSUE m without one), its elevation (deg), and the master's inset:
+#: its share of the frame's width and height, its margin from the frame's edges and its border (pixels
+#: at 720 p), and how much of the inset the master's geoms fill.
+TIP_VIEW_HALF_WIDTHS = 4.0
+TIP_VIEW_DISTANCE_NO_TISSUE = 0.3
+TIP_VIEW_ELEVATION = -28.0
+INSET_ELEVATION = -12.0
+INSET_SHARE = 0.34
+INSET_MARGIN = 12
+INSET_BORDER = 3
+INSET_FILL = 0.92
+#: The close view's arrows are at most this thick (m, shaft radius): ARROW_WIDTH would hide the instrument.
+#: The slave's is drawn this far (m) beyond the instrument's shaft towards the camera, not inside it.
+TIP_VIEW_ARROW_WIDTH = 0.002
+TIP_VIEW_ARROW_CLEARANCE = 0.003
+INSET_BORDER_COLOUR = (0.95, 0.95, 0.97)
 
 
 class RenderError(RuntimeError):
@@ -208,14 +233,30 @@ class Replay:
         self.rows = [("law", describe.short_law(scenario)), ("tissue", describe.short_tissue(scenario))]
         self.attached = scenario.tissue.contact == "attached"
         self.rest_height = float(poses.tissue_position[0, 2])
+        # A task-space run (MODELS.md 8): sync_error is the tip's error p* - p_s (m); two views.
+        self.task = scenario.task_space
+        self.home_qpos = np.asarray(poses.qpos[0], dtype=float)
+        self.arm_names = (scenario.master.arm, scenario.slave.arm)
+        if self.task:
+            self.task_rows = task_overlay_rows(
+                resample(states.t, states["task.orientation_error"], times)[:, 0],
+                np.linalg.norm(resample(states.t, states["task.feedback_force"], times), axis=1),
+                resample(states.t, states["task.clutch"], times)[:, 0])
 
     def overlay(self, i: int) -> tuple[str, str]:
         depth = [("penetration", f"{self.depth[i] * 1e3:.2f} mm")] if self.depth is not None else []
+        if self.task:
+            return overlay_text(float(self.times[i]), self.delays, float(self.sync[i]) * 1e3, self.speed,
+                                self.task_rows[i] + self.rows + depth, "mm", sync_label="|tip error|",
+                                sync_digits=3)
         return overlay_text(float(self.times[i]), self.delays, float(self.sync[i]), self.speed,
                             self.rows + depth, self.sync_unit)
 
     def scene(self, model: mujoco.MjModel, width: int, height: int, camera: str | None) -> OffscreenScene:
-        return OffscreenScene(model, width, height, camera, attached=self.attached, rest_height=self.rest_height)
+        views = TaskViews.of(model, self.home_qpos, width, height, self.arm_names) \
+            if self.task and camera is None else None
+        return OffscreenScene(model, width, height, camera, attached=self.attached, rest_height=self.rest_height,
+                              views=views)
 
     def frame(self, scene: OffscreenScene, i: int) -> np.ndarray:
         return scene.frame(self.qpos[i], self.forces_master[i], self.forces_slave[i], self.overlay(i),
@@ -273,15 +314,24 @@ def check_pose_rate(t: np.ndarray, fps: float, speed: float, path: Path) -> None
 
 
 def overlay_text(t: float, delays: tuple[float, float], sync_norm: float, speed: float,
-                 extra: list[tuple[str, str]] = (), sync_unit: str = "rad") -> tuple[str, str]:
+                 extra: list[tuple[str, str]] = (), sync_unit: str = "rad", sync_label: str = "|sync error|",
+                 sync_digits: int = 4) -> tuple[str, str]:
     """Left and right columns of the top-left overlay; ``extra`` (label, value) rows go below
     (the video's: the control law, the tissue, and the penetration in unilateral contact).
-    ``sync_unit``: "rad", or "rad, m" for an arm with a slide joint (the norm then mixes both)."""
+    ``sync_unit``: "rad", or "rad, m" for an arm with a slide joint (the norm then mixes both);
+    a task-space run's is its tip error, "|tip error|" in "mm"."""
     rate = "" if speed == 1.0 else f"   ({speed:g}x)"
-    labels = ["sim time", "delay T_f / T_b", "|sync error|", *(label for label, _ in extra)]
-    values = [f"{t:6.2f} s{rate}", f"{delays[0] * 1e3:g} / {delays[1] * 1e3:g} ms", f"{sync_norm:.4f} {sync_unit}",
-              *(value for _, value in extra)]
+    labels = ["sim time", "delay T_f / T_b", sync_label, *(label for label, _ in extra)]
+    values = [f"{t:6.2f} s{rate}", f"{delays[0] * 1e3:g} / {delays[1] * 1e3:g} ms",
+              f"{sync_norm:.{sync_digits}f} {sync_unit}", *(value for _, value in extra)]
     return "\n".join(labels), "\n".join(values)
+
+
+def task_overlay_rows(orientation: np.ndarray, feedback: np.ndarray, clutch: np.ndarray) -> list[list]:
+    """A task-space run's overlay rows per frame: the orientation error (rad, shown in deg), |F_m| the
+    master renders (N) and the clutch (pressed where > 0.5)."""
+    return [[("orientation error", f"{math.degrees(float(o)):.2f} deg"), ("|F_m| rendered", f"{float(f):.2f} N"),
+             ("clutch", "pressed" if c > 0.5 else "released")] for o, f, c in zip(orientation, feedback, clutch)]
 
 
 def heart_motion(scenario, times: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
@@ -434,10 +484,12 @@ class OffscreenScene:
     """One log's model, rendered offscreen: joint positions and tip forces in, RGB frames out."""
 
     def __init__(self, model: mujoco.MjModel, width: int, height: int, camera: str | None,
-                 attached: bool, rest_height: float) -> None:
+                 attached: bool, rest_height: float, views: TaskViews | None = None) -> None:
         self.model, self.width, self.height = model, width, height
         self.data = mujoco.MjData(model)
-        self.camera = _camera(model, camera, width / height)
+        self.views = views  # a task-space run's: the slave's tip close, the master in an inset
+        self.camera = views.tip if views is not None else _camera(model, camera, width / height)
+        self._main_camera = None  # the main view's mjvGLCamera, when the inset is drawn after it
         self.attached = attached
         self.rest_height = rest_height  # m, tissue surface under the slave tip at t = 0
         model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)
@@ -449,7 +501,7 @@ class OffscreenScene:
         # Frames narrower than FRAMING_ASPECT widen the field of view past the backdrop's top corner
         # (black without the skybox), so they keep the skybox.
         if (_optional_id(model, mujoco.mjtObj.mjOBJ_GEOM, "backdrop") is not None
-                and width / height >= FRAMING_ASPECT - 1e-9):
+                and width / height >= FRAMING_ASPECT - 1e-9 and views is None):
             self.scene.flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = 0  # hidden by the backdrop; 10-20% of a frame
         self.option = mujoco.MjvOption()
         self.option.sitegroup[:] = 0  # sites are for the code, not the audience
@@ -508,26 +560,47 @@ class OffscreenScene:
             if self._surface_material is not None:
                 m.mat_rgba[self._surface_material] = (self._surface_rgba if pulse is None
                                                       else pulse_colour(self._surface_rgba, pulse))
-        mujoco.mjv_updateScene(m, d, self.option, self._perturb, self.camera,
-                               mujoco.mjtCatBit.mjCAT_ALL, self.scene)
-        if self._surface is not None and self._floor_height is not None:
-            self._add_stand()
-        for site, radius, front, force, colour in zip(
-                self._tips, self._tip_radii, self._link_radii, (force_master, force_slave),
-                (OPERATOR_FORCE_COLOUR, TISSUE_FORCE_COLOUR)):
-            if site is not None:
-                self._add_arrow(arrow_segment(d.site_xpos[site], radius, force, front), colour)
-        mujoco.mjr_render(self._rect, self.scene, self.context)
+        if self.views is None:
+            self._render_view(self.camera, self._rect, force_master, force_slave)
+        else:
+            self._render_view(self.camera, self._rect, force_master, force_slave, TIP_VIEW_ARROW_WIDTH,
+                              self.views.arrow_offset)
+            self._main_camera = self.view_camera()
+            border = self.views.border
+            mujoco.mjr_rectangle(mujoco.MjrRect(self.views.inset.left - border, self.views.inset.bottom - border,
+                                                self.views.inset.width + 2 * border,
+                                                self.views.inset.height + 2 * border),
+                                 *INSET_BORDER_COLOUR, 1.0)
+            self._render_view(self.views.master, self.views.inset, force_master, force_slave)
         self._draw_text(overlay)
         mujoco.mjr_readPixels(self._pixels, None, self._rect, self.context)
         np.copyto(self._frame, self._pixels[::-1])  # OpenGL's rows start at the bottom
         return self._frame
 
-    def view_camera(self) -> mujoco.MjvGLCamera:
-        """The camera the last frame was seen from: mjr_render's mono view, the mean of the two eyes.
+    def _render_view(self, camera: mujoco.MjvCamera, rect: mujoco.MjrRect, force_master: np.ndarray,
+                     force_slave: np.ndarray, arrow_cap: float = ARROW_WIDTH, slave_offset=None) -> None:
+        """The scene from ``camera`` into ``rect``: the model, the tissue's stand and the tip forces
+        (arrows at most ``arrow_cap`` m thick; the slave's moved by ``slave_offset`` m, if given)."""
+        m, d = self.model, self.data
+        mujoco.mjv_updateScene(m, d, self.option, self._perturb, camera, mujoco.mjtCatBit.mjCAT_ALL, self.scene)
+        if self._surface is not None and self._floor_height is not None:
+            self._add_stand()
+        for side, site, radius, front, force, colour in zip(
+                (0, 1), self._tips, self._tip_radii, self._link_radii, (force_master, force_slave),
+                (OPERATOR_FORCE_COLOUR, TISSUE_FORCE_COLOUR)):
+            if site is not None:
+                segment = arrow_segment(d.site_xpos[site], radius, force, front)
+                if segment is not None and side == 1 and slave_offset is not None:
+                    segment = tuple(np.add(end, slave_offset) for end in segment)
+                self._add_arrow(segment, colour, arrow_cap)
+        mujoco.mjr_render(rect, self.scene, self.context)
 
-        (scene.camera[0] alone is the left eye, model.vis.global_.ipd / 2 to the side.)
+    def view_camera(self) -> mujoco.MjvGLCamera:
+        """The camera the last frame's main view was seen from: mjr_render's mono view, the mean of the
+        two eyes. (scene.camera[0] alone is the left eye, model.vis.global_.ipd / 2 to the side.)
         """
+        if self.views is not None and self._main_camera is not None:
+            return self._main_camera
         return mujoco.mjv_averageCamera(self.scene.camera[0], self.scene.camera[1])
 
     def close(self) -> None:
@@ -579,7 +652,7 @@ class OffscreenScene:
                                 np.array([centre[0], centre[1], middle]), np.eye(3).ravel(),
                                 np.array(colour, dtype=np.float32))
 
-    def _add_arrow(self, segment, colour: tuple) -> None:
+    def _add_arrow(self, segment, colour: tuple, cap: float = ARROW_WIDTH) -> None:
         if segment is None:
             return
         geom = self._new_geom()
@@ -589,7 +662,7 @@ class OffscreenScene:
         length = float(np.linalg.norm(end - start))
         mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_ARROW, np.zeros(3), np.zeros(3), np.zeros(9),
                             np.array(colour, dtype=np.float32))
-        mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_ARROW, arrow_width(length), start,
+        mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_ARROW, min(arrow_width(length), cap), start,
                              start + (end - start) / ARROW_DRAWN_FRACTION)
         geom.emission = 0.25
 
@@ -601,6 +674,9 @@ class OffscreenScene:
         return scene.geoms[scene.ngeom - 1]
 
     def _draw_text(self, overlay: tuple[str, str]) -> None:
+        if self.views is not None:
+            self._draw_task_text(overlay)
+            return
         con, rect = self.context, self._rect
         glcam = self.view_camera()
         # The top-left overlay's extent (a fraction of the frame from the left, and its bottom edge from
@@ -635,6 +711,125 @@ class OffscreenScene:
         mujoco.mjr_overlay(mujoco.mjtFont.mjFONT_NORMAL, mujoco.mjtGridPos.mjGRID_BOTTOMRIGHT, rect,
                            "arrows: force on each tip\ngreen: operator F_h\nblue: tissue -F_e",
                            f"{0.1 / FORCE_SCALE:g} N = 10 cm\n\n", con)
+
+
+    def _draw_task_text(self, overlay: tuple[str, str]) -> None:
+        """A task-space run's text: the overlay and the legend as a joint-space run's, each view named."""
+        con, rect, views = self.context, self._rect, self.views
+        big = self.width >= 960  # narrower, the big font's label would run into the top-left overlay
+        mujoco.mjr_overlay(mujoco.mjtFont.mjFONT_BIG if big else mujoco.mjtFont.mjFONT_NORMAL,
+                           mujoco.mjtGridPos.mjGRID_TOPRIGHT, rect, views.tip_label, "", con)
+        mujoco.mjr_overlay(mujoco.mjtFont.mjFONT_NORMAL, mujoco.mjtGridPos.mjGRID_TOPLEFT, views.inset,
+                           views.master_label, "", con)
+        mujoco.mjr_overlay(mujoco.mjtFont.mjFONT_NORMAL, mujoco.mjtGridPos.mjGRID_TOPLEFT, rect,
+                           overlay[0], overlay[1], con)
+        mujoco.mjr_overlay(mujoco.mjtFont.mjFONT_NORMAL, mujoco.mjtGridPos.mjGRID_BOTTOMRIGHT, rect,
+                           "arrows: force on each tip\ngreen: operator F_h\nblue: tissue -F_e",
+                           f"{0.1 / FORCE_SCALE:g} N = 10 cm\n\n", con)
+
+
+@dataclass(frozen=True)
+class TaskViews:
+    """A task-space run's two cameras (free cameras, fixed over the video): ``tip`` looks at the
+    slave's tip and the tissue under it at the start, from TIP_VIEW_HALF_WIDTHS half-widths of the
+    tissue away, filling the frame; ``master`` frames the master's geoms, drawn in ``inset`` (the
+    frame's bottom left). Both look the way the model's ``video`` camera does (its azimuth), or
+    along +y without one."""
+
+    tip: mujoco.MjvCamera
+    master: mujoco.MjvCamera
+    inset: mujoco.MjrRect
+    border: int
+    tip_label: str
+    master_label: str
+    arrow_offset: np.ndarray  # m: the slave's arrow, beside the instrument's shaft on the camera's side
+
+    @classmethod
+    def of(cls, model: mujoco.MjModel, qpos: np.ndarray, width: int, height: int,
+           arms: tuple[str, str] = ("", "")) -> TaskViews:
+        data = mujoco.MjData(model)
+        data.qpos[:] = qpos
+        mujoco.mj_kinematics(model, data)
+        azimuth = _video_azimuth(model, data)
+        fovy = float(model.vis.global_.fovy)
+        surface = _TissueSurface.find(model)
+        tip_site = _optional_id(model, mujoco.mjtObj.mjOBJ_SITE, "slave/tip")
+        tip = np.array(data.site_xpos[tip_site]) if tip_site is not None else np.array(model.stat.center)
+        if surface is not None:
+            distance = TIP_VIEW_HALF_WIDTHS * surface.half_size[0]
+            lookat = tip - np.array([0.0, 0.0, 0.12 * surface.half_size[0]])  # the tip a little above centre
+        else:
+            distance, lookat = TIP_VIEW_DISTANCE_NO_TISSUE, tip
+        tip_camera = free_camera(lookat, distance, azimuth, TIP_VIEW_ELEVATION)
+        shaft = _optional_id(model, mujoco.mjtObj.mjOBJ_GEOM, "slave/shaft")
+        clearance = (float(model.geom_size[shaft][0]) if shaft is not None else 0.0) \
+            + TIP_VIEW_ARROW_WIDTH + TIP_VIEW_ARROW_CLEARANCE
+        towards = -np.array([math.cos(math.radians(azimuth)), math.sin(math.radians(azimuth)), 0.0])
+
+        inset_w = 2 * round(width * INSET_SHARE / 2)
+        inset_h = 2 * round(height * INSET_SHARE / 2)
+        pixels = max(1, round(height / 720))
+        margin, border = INSET_MARGIN * pixels, INSET_BORDER * pixels
+        inset = mujoco.MjrRect(margin + border, margin + border, inset_w, inset_h)
+        points = _side_points(model, data, "master")
+        if len(points) == 0:
+            points = np.array([model.stat.center])
+        centre, distance = framing(points, azimuth, INSET_ELEVATION, fovy, inset_w / inset_h, INSET_FILL)
+        master_camera = free_camera(centre, distance, azimuth, INSET_ELEVATION)
+        master_arm, slave_arm = (f" ({name})" if name else "" for name in arms)
+        return cls(tip_camera, master_camera, inset, border, f"slave{slave_arm}: the tip at the tissue",
+                   f"master{master_arm}", clearance * towards)
+
+
+def free_camera(lookat, distance: float, azimuth: float, elevation: float) -> mujoco.MjvCamera:
+    camera = mujoco.MjvCamera()
+    camera.type = mujoco.mjtCamera.mjCAMERA_FREE
+    camera.lookat[:] = lookat
+    camera.distance, camera.azimuth, camera.elevation = float(distance), float(azimuth), float(elevation)
+    return camera
+
+
+def _video_azimuth(model: mujoco.MjModel, data: mujoco.MjData) -> float:
+    """The azimuth (deg, MuJoCo's free camera's) the model's DEFAULT_CAMERA looks along; 90 (+y) without one."""
+    cam = _optional_id(model, mujoco.mjtObj.mjOBJ_CAMERA, DEFAULT_CAMERA)
+    if cam is None:
+        return 90.0
+    forward = -np.asarray(data.cam_xmat[cam]).reshape(3, 3)[:, 2]
+    if math.hypot(forward[0], forward[1]) < 1e-6:
+        return 90.0
+    return math.degrees(math.atan2(forward[1], forward[0]))
+
+
+def _side_points(model: mujoco.MjModel, data: mujoco.MjData, side: str) -> np.ndarray:
+    """World points bounding one arm's visible geoms: the corners of each geom's bounding box."""
+    bodies = {b for b in range(model.nbody) if model.body(b).name.startswith(f"{side}/")}
+    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)
+    points = []
+    for g in range(model.ngeom):
+        if model.geom_bodyid[g] in bodies and model.geom_rgba[g][3] > 0:
+            box = model.geom_aabb[g]  # centre (3) and half sizes (3), in the geom's frame
+            local = box[:3] + corners * box[3:]
+            points.append(data.geom_xpos[g] + local @ np.asarray(data.geom_xmat[g]).reshape(3, 3).T)
+    return np.concatenate(points) if points else np.empty((0, 3))
+
+
+def framing(points: np.ndarray, azimuth: float, elevation: float, fovy: float, aspect: float,
+            fill: float) -> tuple[np.ndarray, float]:
+    """(lookat, distance) of a free camera at ``azimuth`` and ``elevation`` (deg) whose view of
+    ``points`` fills ``fill`` of its height or width, whichever binds (an orthographic estimate)."""
+    a, e = math.radians(azimuth), math.radians(elevation)
+    forward = np.array([math.cos(e) * math.cos(a), math.cos(e) * math.sin(a), math.sin(e)])
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    low, high = points.min(axis=0), points.max(axis=0)
+    centre = (low + high) / 2
+    across = np.ptp(points @ right)
+    tall = np.ptp(points @ up)
+    deep = np.ptp(points @ forward)
+    half = math.tan(math.radians(fovy) / 2)
+    distance = max(tall / (2 * half * fill), across / (2 * half * aspect * fill)) + deep / 2
+    return centre, distance
 
 
 @dataclass(frozen=True)
