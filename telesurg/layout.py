@@ -64,13 +64,18 @@ EVENT_CONTACT_LOST, EVENT_CONTACT_MADE = 0.0, 1.0
 R_STEP, R_T = 0, 1
 
 
-def message_width(n: int, task: bool = False) -> int:
-    """A law's message: 2 n floats in joint space; the task-space port's (telesurg.control.task) else."""
-    if task:
-        from telesurg.control.task import MESSAGE
+# -- the task-space port (telesurg.control.task; MODELS.md 8) ---------------------------------------
+TASK_MESSAGE = 25  # both directions' messages, padded to one width (field offsets: telesurg.control.task)
+TASK_ZERO_WAVE = 3  # the wave leads each message: before any wave arrives a receiver holds zeros there
+#: The task block of a task-space run's row, after the others: (field, width)
+TASK_ROW_FIELDS = (("target", 3), ("target_quaternion", 4), ("orientation_error", 1), ("feedback_force", 3),
+                   ("feedback_error", 3), ("clutch", 1), ("held_clutch", 1), ("jaw_target", 1), ("rcm_drift", 1),
+                   ("operator_torque", 3))
 
-        return MESSAGE
-    return 2 * n
+
+def message_width(n: int, task: bool = False) -> int:
+    """A law's message: 2 n floats in joint space; the task-space port's else."""
+    return TASK_MESSAGE if task else 2 * n
 
 
 def payload_width(n: int, dim: int, task: bool = False) -> int:
@@ -143,9 +148,7 @@ def row_layout(n: tuple[int, int], dim: tuple[int, int], theta: tuple[int, int],
         if quaternion[i]:
             fields.append((f"{side}.tip_quaternion", 4))
     if task:
-        from telesurg.control.task import ROW_FIELDS
-
-        fields += [(f"task.{name}", width) for name, width in ROW_FIELDS]
+        fields += [(f"task.{name}", width) for name, width in TASK_ROW_FIELDS]
     layout = RowLayout(n, dim, theta, quaternion, nq, task)
     at = 0
     for name, width in fields:

@@ -24,9 +24,8 @@ from mcap.exceptions import McapError
 from mcap.records import Attachment, Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 
-from telesurg.control.task import ROW_FIELDS as TASK_ROW_FIELDS
 from telesurg.engine.rows import PoseEncoder, StateEncoder
-from telesurg.layout import RowLayout, row_layout
+from telesurg.layout import TASK_ROW_FIELDS, RowLayout, row_layout
 from telesurg.provenance import provenance, scenario_hash
 from telesurg.scenario import Scenario
 

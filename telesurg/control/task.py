@@ -49,6 +49,9 @@ from telesurg.layout import (
     SIDE_TIP,
     SIDE_TIPV,
     SIDE_WORK,
+    TASK_MESSAGE,
+    TASK_ROW_FIELDS,
+    TASK_ZERO_WAVE,
 )
 from telesurg.linalg import cholesky, cholesky_solve
 from telesurg.operator.waypoints import target as waypoint_target
@@ -60,8 +63,7 @@ PF, PP, WAVE = 0.0, 1.0, 2.0
 F_WAVE, F_P, F_R, F_V, F_W, F_CLUTCH, F_GRIP = 0, 3, 6, 15, 18, 21, 22
 # slave -> master: the wave v_s, p_s, R_s, F_e, the anchors a_s and a_m, the slave's release epoch
 B_WAVE, B_P, B_R, B_FE, B_AS, B_AM, B_EPOCH = 0, 3, 6, 15, 18, 21, 24
-MESSAGE = 25
-ZERO_WAVE = 3  # the wave leads each message: before any wave arrives a receiver holds zeros there
+MESSAGE, ZERO_WAVE = TASK_MESSAGE, TASK_ZERO_WAVE
 
 # -- a side's task workspace (U[port + SIDE_TASK]) --------------------------------------------------
 # the rcm site and the shaft's slide joint (-1: none; written by telesurg.engine.components.fill), the
@@ -125,9 +127,7 @@ STATE = 50
 # -- the row's task block (U[H_R_TASK] + ...) ----------------------------------------------------
 (R_TARGET, R_TARGET_QUAT, R_ORIENTATION, R_FEEDBACK, R_FEEDBACK_ERROR, R_CLUTCH, R_HELD_CLUTCH, R_JAW,
  R_RCM, R_HAND_TORQUE) = (0, 3, 7, 8, 11, 14, 15, 16, 17, 18)
-ROW_FIELDS = (("target", 3), ("target_quaternion", 4), ("orientation_error", 1), ("feedback_force", 3),
-              ("feedback_error", 3), ("clutch", 1), ("held_clutch", 1), ("jaw_target", 1), ("rcm_drift", 1),
-              ("operator_torque", 3))
+ROW_FIELDS = TASK_ROW_FIELDS
 ROW_WIDTH = 21
 
 # -- accumulators (summary.json "task", over logged samples) -------------------------------------
