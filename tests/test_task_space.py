@@ -241,6 +241,26 @@ def test_the_jaw_follows_the_scaled_grip(tmp_path):
     assert abs(jaw[-1] - 1.2 * grip[-1]) < 0.05
 
 
+def test_without_a_master_gripper_the_jaw_holds_its_home(tmp_path):
+    """A Panda console has no joint called "gripper": the PSM's jaw is held at its home angle (0.2 rad),
+    not driven to k_g x 0."""
+    result, log, _ = task_run(tmp_path, [*NO_TISSUE, 'controller.law="task_pf"', "simulation.duration=0.5",
+                                         'master.arm="panda"'])
+    jaw = np.asarray(log.fields["slave.q"])[:, 6]
+    assert result.status == "ok" and abs(jaw[-1] - 0.2) < 1e-3
+
+
+def test_the_slave_sends_no_anchors_before_teleoperation_starts(tmp_path):
+    """Step 0's slave message precedes the start (MODELS.md 8): epoch -1, so task_pp renders nothing
+    until the master holds a later packet (here the 5 ms backward delay: steps 0-4)."""
+    _, log, _ = task_run(tmp_path, [*NO_TISSUE, 'controller.law="task_pp"', "simulation.duration=0.02",
+                                    "simulation.log_rate=1000", "channel.forward_delay=0.0",
+                                    "channel.backward_delay=0.005", 'operator.intent="waypoints"',
+                                    "operator.waypoints=[[0, 0, 0, 0], [0.02, 0, 0, -0.01]]"])
+    fm = np.asarray(log.fields["task.feedback_force"])
+    assert np.all(fm[:5] == 0.0) and np.abs(fm[6:]).max() > 0.0
+
+
 # -- the laws ----------------------------------------------------------------------------------------
 
 def test_force_feedback_renders_the_held_scaled_tissue_force(tmp_path):

@@ -57,6 +57,7 @@ class SideContext:
     rotational_stiffness: float = 0.0  # the hand on the handle (task-space laws, master): K_r, B_r
     rotational_damping: float = 0.0
     hand_rotation: tuple[tuple[float, ...], ...] = ()  # rows [t, rx, ry, rz] of the 7-column waypoints
+    peer_joint_names: tuple[str, ...] = ()  # the other side's arm's joints (a jaw needs the master's gripper)
 
     def joint_index(self, name: str) -> int:
         """The arm's joint called ``name``, or -1."""

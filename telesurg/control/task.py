@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
 
@@ -128,7 +127,6 @@ STATE = 50
 (R_TARGET, R_TARGET_QUAT, R_ORIENTATION, R_FEEDBACK, R_FEEDBACK_ERROR, R_CLUTCH, R_HELD_CLUTCH, R_JAW,
  R_RCM, R_HAND_TORQUE) = (0, 3, 7, 8, 11, 14, 15, 16, 17, 18)
 ROW_FIELDS = TASK_ROW_FIELDS
-ROW_WIDTH = 21
 
 # -- accumulators (summary.json "task", over logged samples) -------------------------------------
 (A_N, A_TRACK_SQ, A_TRACK_PEAK, A_ORI_SQ, A_ORI_PEAK, A_FB_SQ, A_FB_PEAK, A_RCM_PEAK) = range(8)
@@ -170,9 +168,6 @@ class WaveGains(SlaveGains):
     impedance: float = spec(20.0, "N s/m", gt=0.0, le=1e6, doc="task_wave: wave impedance b per axis")
 
 
-Orientation = Literal["absolute", "relative"]
-
-
 def pack(kind: float, config: SlaveGains, side: SideContext) -> Packed:
     """A side's parameters (FIXED, then home, clutch, grip, the hand's rotation rows, theta_g)."""
     teleop = side.teleop
@@ -200,7 +195,9 @@ def pack(kind: float, config: SlaveGains, side: SideContext) -> Packed:
     params[P_SQRT_2B], params[P_SQRT_2_OVER_B] = math.sqrt(2.0 * b), math.sqrt(2.0 / b)
     params[P_GRIPPER_SCALE] = teleop.gripper_scale
     params[P_GRIP_JOINT] = float(side.joint_index(teleop.gripper_joint)) if side.side == "master" else -1.0
-    params[P_JAW_JOINT] = float(side.joint_index(teleop.jaw_joint)) if side.side == "slave" else -1.0
+    # the jaw follows the master's gripper; without one it is held at home like any other off-chain joint
+    has_gripper = teleop.gripper_joint in side.peer_joint_names
+    params[P_JAW_JOINT] = float(side.joint_index(teleop.jaw_joint)) if side.side == "slave" and has_gripper else -1.0
     params[P_KR], params[P_BR] = side.rotational_stiffness, side.rotational_damping
     tail: list[float] = []
     params[P_A_HOME] = float(FIXED + len(tail))
@@ -215,6 +212,24 @@ def pack(kind: float, config: SlaveGains, side: SideContext) -> Packed:
     params[P_A_THETA] = float(FIXED + len(tail))
     tail += list(gravity_theta(config.gravity, side))
     return Packed(params + tail, [0.0] * STATE)
+
+
+def packer(kind: float):
+    """A law file's ``pack``: this module's :func:`pack` for its architecture."""
+    def pack_side(config: SlaveGains, side: SideContext) -> Packed:
+        return pack(kind, config, side)
+
+    return pack_side
+
+
+def theta_logged(side: SideContext) -> int:
+    """The task-space laws log no parameter estimate."""
+    return 0
+
+
+def margin(config: SlaveGains, network: dict, scenario) -> float | None:
+    """No closed-form stability margin: summary.json's controller.margin is null."""
+    return None
 
 
 # == small vector kernels ==========================================================================
@@ -360,24 +375,15 @@ def sense_side(U, port, site_xmat, site_xpos, xaxis, xanchor, qM):
 # == the master ====================================================================================
 
 @kernel
-def grip_target(U, p, t, home):
-    """teleop.grip at t (rad): minimum-jerk between its rows (telesurg.operator.waypoints), holding
-    after the last; ``home`` when it has none. Computed inline (a kernel may not write its params)."""
+def grip_target(U, port, p, t, home):
+    """teleop.grip at t (rad): minimum-jerk between its rows (telesurg.operator.waypoints' rule), holding
+    after the last; ``home`` when it has none. Evaluated into the master's free f block."""
     g = p + int(U[p + P_A_GRIP])
-    count = int(U[g])
-    if count == 0:
+    if int(U[g]) == 0:
         return home
-    rows = g + 1
-    last = rows + 2 * (count - 1)
-    if t >= U[last]:
-        return U[last + 1]
-    i = 0
-    while i < count - 2 and t >= U[rows + 2 * (i + 1)]:
-        i += 1
-    ta, tb = U[rows + 2 * i], U[rows + 2 * i + 2]
-    s = (t - ta) / (tb - ta)
-    s3 = s * s * s
-    return U[rows + 2 * i + 1] + (U[rows + 2 * i + 3] - U[rows + 2 * i + 1]) * (s3 * (10.0 + s * (-15.0 + 6.0 * s)))
+    out = ws(U, port, WF, int(U[port + SIDE_N]))
+    waypoint_target(U, g, t, 1, U, out)
+    return U[out]
 
 
 @kernel
@@ -478,7 +484,7 @@ def master_torque(U, port, xpos, xmat, t):
         if U[chain_mask + j] != 0.0:
             U[tau + j] = U[g + j] + (U[jac + j] * fx + U[jac + n + j] * fy + U[jac + 2 * n + j] * fz) - bm * U[dq + j]
         else:
-            target = grip_target(U, p, t, U[home + j]) if j == grip else U[home + j]
+            target = grip_target(U, port, p, t, U[home + j]) if j == grip else U[home + j]
             U[tau + j] = U[g + j] + kg * (target - U[q + j]) - bg * U[dq + j]
 
 

@@ -7,7 +7,7 @@ master renders F_m = -k_f R^T F_e(t - T_b) through J_m^T. The kernels are telesu
 from __future__ import annotations
 
 from telesurg.control import task
-from telesurg.control.base import Packed, SideContext
+from telesurg.control.task import margin, message, theta_logged, torque  # noqa: F401 (the law's interface)
 
 NAME = "task_pf"
 CODE = 4
@@ -17,21 +17,5 @@ MIN_DELAY_STEPS = 0
 TASK_SPACE = True
 KIND = task.PF
 
-
 Config = task.SlaveGains
-
-
-def pack(config: Config, side: SideContext) -> Packed:
-    return task.pack(KIND, config, side)
-
-
-def theta_logged(side: SideContext) -> int:
-    return 0
-
-
-message = task.message
-torque = task.torque
-
-
-def margin(config: Config, network: dict, scenario) -> float | None:
-    return None
+pack = task.packer(KIND)

@@ -8,7 +8,7 @@ control. The kernels are telesurg.control.task's.
 from __future__ import annotations
 
 from telesurg.control import task
-from telesurg.control.base import Packed, SideContext
+from telesurg.control.task import margin, message, theta_logged, torque  # noqa: F401 (the law's interface)
 
 NAME = "task_wave"
 CODE = 6
@@ -18,21 +18,5 @@ MIN_DELAY_STEPS = 1
 TASK_SPACE = True
 KIND = task.WAVE
 
-
 Config = task.WaveGains
-
-
-def pack(config: Config, side: SideContext) -> Packed:
-    return task.pack(KIND, config, side)
-
-
-def theta_logged(side: SideContext) -> int:
-    return 0
-
-
-message = task.message
-torque = task.torque
-
-
-def margin(config: Config, network: dict, scenario) -> float | None:
-    return None
+pack = task.packer(KIND)

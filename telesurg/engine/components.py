@@ -38,6 +38,7 @@ def side_context(scenario, side: str, arms: tuple[ArmBinding, ArmBinding] | None
     """What one side's law is packed from: its arm, gravity, the delays (``arms``: :func:`bound_arms`)."""
     arms = arms or bound_arms(scenario)
     arm, master = arms[SIDES.index(side)], arms[0]
+    peer = arms[1 - SIDES.index(side)]
     o = scenario.operator
     rotation = tuple((row[0], *row[4:7]) for row in o.waypoints if len(row) == 7) if o.intent == "waypoints" else ()
     return SideContext(side, scenario.simulation.timestep, scenario.simulation.gravity, arm.l1, arm.l2,
@@ -45,7 +46,8 @@ def side_context(scenario, side: str, arms: tuple[ArmBinding, ArmBinding] | None
                        scenario.channel.forward_delay, scenario.channel.backward_delay, arm.name, arm.n,
                        (0.0,) * arm.n if arm.planar else tuple(arm.file.home),
                        () if arm.planar else tuple(arm.file.joint_names), scenario.teleop,
-                       o.rotational_stiffness, o.rotational_damping, rotation)
+                       o.rotational_stiffness, o.rotational_damping, rotation,
+                       () if peer.planar else tuple(peer.file.joint_names))
 
 
 @dataclass(frozen=True)
