@@ -354,9 +354,16 @@ def _operator(shape: RunShape, camera) -> tuple[dict, dict]:
                             + [series("/telesurg/tissue.force", "|F_e|", "#2878eb")], "N"),
         "RosOut!events": EVENTS,
     }
-    tree = split("row", split("column", "3D!scene",
-                              split("row", "Teleop!hand", split("column", "Publish!target", "Publish!release", 62),
-                                    45), 55),
+    buttons = split("column", "Publish!target", "Publish!release", 62)
+    if shape.task:  # the console's pedal (MODELS.md 8): press, release
+        for name, pressed in (("press", True), ("release", False)):
+            panels[f"Publish!clutch_{name}"] = {
+                **titled(f"Clutch: {name} the pedal"), "topicName": "/telesurg/operator_cmd",
+                "datatype": "telesurg.OperatorCommand", "advancedView": False,
+                "buttonText": f"Clutch {name}", "buttonTooltip": json.dumps({"clutch": pressed}),
+                "value": json.dumps({"clutch": pressed})}
+        buttons = split("column", buttons, split("row", "Publish!clutch_press", "Publish!clutch_release", 50), 66)
+    tree = split("row", split("column", "3D!scene", split("row", "Teleop!hand", buttons, 45), 55),
                  split("column", split("column", "Plot!tip_vertical", "Plot!tip_horizontal", 50),
                        split("column", "Plot!forces", "RosOut!events", 55), 66), 48)
     return panels, tree

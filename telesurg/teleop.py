@@ -9,18 +9,22 @@ the intent F* of the operator's impedance, whose equations stay in one place
     F_h = F* - (K_h (x - x_home) + B_h x' + M_h x''),   F* = K_h (x_target - x_home) + F_cmd
 
 x_target starts at x_home and F_cmd at zero, so with no command the hand
-holds the master where it started. Commands (JSON objects, horizontal then
-vertical, in the master's plane):
+holds the master where it started. Commands (JSON objects; a vector is
+(horizontal, vertical) in the master's plane, or on an MJCF master also
+(x, y, z) in world axes):
 
 - Foxglove's Teleop panel, ``geometry_msgs/Twist``: ``linear.x`` (horizontal)
   and ``linear.z`` (vertical) in m/s move x_target for :data:`VELOCITY_HOLD`
   wall seconds (the panel repeats the message while a button is held);
-  ``linear.y`` and ``angular`` must be 0 (the arm moves in a plane);
+  ``linear.y`` moves it sideways on an MJCF master (then the velocity is
+  [x, y, z]); ``angular`` must be 0 (the handle's orientation is the hand's own);
 - a Publish panel: ``{"target": [dx, dy]}`` (m from x_home),
   ``{"force": [fx, fy]}`` (N, F_cmd, held until changed) or
   ``{"velocity": [vx, vy], "hold": s}`` (m/s for hold sim seconds), any of them
-  together. Keys ``t``, ``step`` and ``from`` (what the logged commands carry)
-  are ignored.
+  together; ``{"clutch": true}`` presses the console's pedal and
+  ``{"clutch": false}`` releases it (task-space laws, MODELS.md 8: the pedal is
+  pressed while this or ``teleop.clutch`` says so). Keys ``t``, ``step`` and
+  ``from`` (what the logged commands carry) are ignored.
 
 A command takes effect at the next physics step and is logged there on
 :data:`COMMAND_TOPIC` with that step and its sim time, as it was applied (a
@@ -49,7 +53,7 @@ import orjson
 from foxglove.websocket import ServerListener
 
 from telesurg import operator as operator_kernels
-from telesurg.operator import HOME_X, HOME_Y, impedance_force
+from telesurg.operator import HOME_X, impedance_force
 
 COMMAND_TOPIC = "/telesurg/operator_cmd"
 COMMAND_SCHEMA_NAME = "telesurg.OperatorCommand"
@@ -66,7 +70,8 @@ VELOCITY_HOLD = 0.3  # s of wall time a Teleop (Twist) velocity lasts
 MAX_MESSAGE = 4096  # bytes
 MAX_WAITING = 1000  # commands received and not yet applied: more are dropped (a flood)
 IGNORED_KEYS = frozenset({"t", "step", "from"})
-COMMAND_KEYS = ("target", "force", "velocity")
+COMMAND_KEYS = ("target", "force", "velocity", "clutch")
+VECTORS = ("target", "force", "velocity")
 
 
 class CommandError(ValueError):
@@ -78,7 +83,7 @@ class TeleopError(ValueError):
 
 
 def _vec(what: str) -> dict:
-    return {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2, "description": what}
+    return {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 3, "description": what}
 
 
 COMMAND_SCHEMA = {
@@ -93,6 +98,7 @@ COMMAND_SCHEMA = {
         "force": _vec(f"F_cmd added to the intent, N, |each| <= {MAX_FORCE:g}"),
         "velocity": _vec(f"x_target moves at this, m/s, |each| <= {MAX_SPEED:g}"),
         "hold": {"type": "number", "description": f"how long the velocity lasts, s of sim time, <= {MAX_HOLD:g}"},
+        "clutch": {"type": "boolean", "description": "the console's pedal: true pressed (task-space laws)"},
         "from": {"type": "string", "description": "logged: 'twist' (Teleop panel) or 'command'"},
     },
 }
@@ -128,8 +134,8 @@ def _number(name: str, value: Any) -> float:
 
 
 def _pair(name: str, value: Any, limit: float, unit: str) -> list[float]:
-    if not isinstance(value, list) or len(value) != 2:
-        raise CommandError(f"{name} is not a pair [horizontal, vertical]")
+    if not isinstance(value, list) or len(value) not in (2, 3):
+        raise CommandError(f"{name} is not [horizontal, vertical] or [x, y, z]")
     pair = [_number(f"{name}[{i}]", v) for i, v in enumerate(value)]
     for i, v in enumerate(pair):
         if abs(v) > limit:
@@ -144,11 +150,13 @@ def _twist(message: dict, hold: float) -> dict:
         if not isinstance(value, dict) or set(value) - {"x", "y", "z"}:
             raise CommandError(f"{part} is not an object of x, y, z")
         parts[part] = {axis: _number(f"{part}.{axis}", value.get(axis, 0.0)) for axis in "xyz"}
-    for name, value in (("linear.y", parts["linear"]["y"]), *((f"angular.{a}", parts["angular"][a]) for a in "xyz")):
+    for name, value in ((f"angular.{a}", parts["angular"][a]) for a in "xyz"):
         if value != 0.0:
-            raise CommandError(f"{name} = {value:g}: the master moves in its plane, use linear.x and linear.z")
-    velocity = [parts["linear"]["x"], parts["linear"]["z"]]
-    for name, v in zip(("linear.x", "linear.z"), velocity):
+            raise CommandError(f"{name} = {value:g}: the hand's commands move the tip, use linear.x, y and z")
+    linear = parts["linear"]
+    velocity = [linear["x"], linear["z"]] if linear["y"] == 0.0 else [linear["x"], linear["y"], linear["z"]]
+    for name, v in zip(("linear.x", "linear.z") if len(velocity) == 2 else ("linear.x", "linear.y", "linear.z"),
+                       velocity):
         if abs(v) > MAX_SPEED:
             raise CommandError(f"{name} = {v:g}: more than {MAX_SPEED:g} m/s")
     return {"velocity": velocity, "hold": hold, "from": "twist"}
@@ -169,14 +177,18 @@ def command_from(message: Any, hold: float | None) -> dict:
         return _twist(message, hold)
     unknown = sorted(keys - {*COMMAND_KEYS, "hold"})
     if unknown:
-        raise CommandError(f"unknown key {unknown[0]!r} (target, force, velocity, hold; or a Twist)"[:120])
+        raise CommandError(f"unknown key {unknown[0]!r} (target, force, velocity, hold, clutch; or a Twist)"[:120])
     if not keys & set(COMMAND_KEYS):
-        raise CommandError("none of target, force, velocity")
+        raise CommandError("none of target, force, velocity, clutch")
     command: dict[str, Any] = {}
     limits = {"target": (MAX_TARGET, "m"), "force": (MAX_FORCE, "N"), "velocity": (MAX_SPEED, "m/s")}
-    for name in COMMAND_KEYS:
+    for name in VECTORS:
         if name in message:
             command[name] = _pair(name, message[name], *limits[name])
+    if "clutch" in message:
+        if not isinstance(message["clutch"], bool):
+            raise CommandError("clutch is not true or false")
+        command["clutch"] = message["clutch"]
     if "hold" in message:
         if "velocity" not in command:
             raise CommandError("hold without a velocity")
@@ -203,16 +215,29 @@ def parse_command(data: bytes, hold: float) -> dict:
     return command_from(message, hold)
 
 
-class LiveCommands:
-    """Commands arriving from the WebSocket server's thread, taken by the simulation's at each step."""
+class _Drops:
+    """A command source's count of dropped commands and the first one's reason (summary.json)."""
 
-    def __init__(self, hold: float) -> None:
-        self.hold = hold  # sim seconds a Twist's velocity lasts
-        self._inbox: deque[dict] = deque()
-        self._notes: deque[str] = deque()
+    def __init__(self) -> None:
         self._lock = threading.Lock()
         self.dropped = 0
         self.first_drop: str | None = None
+
+    def drop(self, reason: str) -> None:
+        with self._lock:
+            self.dropped += 1
+            if self.first_drop is None:
+                self.first_drop = reason
+
+
+class LiveCommands(_Drops):
+    """Commands arriving from the WebSocket server's thread, taken by the simulation's at each step."""
+
+    def __init__(self, hold: float) -> None:
+        super().__init__()
+        self.hold = hold  # sim seconds a Twist's velocity lasts
+        self._inbox: deque[dict] = deque()
+        self._notes: deque[str] = deque()
 
     def offer(self, data: bytes) -> None:
         """Parse and queue one message (any thread); a bad one is dropped and counted."""
@@ -225,12 +250,6 @@ class LiveCommands:
             self.drop(f"more than {MAX_WAITING} commands waiting for the next step")
             return
         self._inbox.append(command)
-
-    def drop(self, reason: str) -> None:
-        with self._lock:
-            self.dropped += 1
-            if self.first_drop is None:
-                self.first_drop = reason
 
     def note(self, text: str) -> None:
         """An event for the simulation's thread to log at the current sim time."""
@@ -245,16 +264,15 @@ class LiveCommands:
         return [notes.popleft() for _ in range(len(notes))] if notes else []
 
 
-class LoggedCommands:
+class LoggedCommands(_Drops):
     """The commands of a logged session, each at the step it took effect at."""
 
     def __init__(self, commands: list[tuple[int, dict]]) -> None:
+        super().__init__()
         self.count = len(commands)
         self._by_step: dict[int, list[dict]] = {}
         for step, command in commands:
             self._by_step.setdefault(step, []).append(command)
-        self.dropped = 0
-        self.first_drop = None
 
     def take(self, step: int) -> list[dict]:
         return self._by_step.pop(step, []) if self._by_step else []
@@ -287,10 +305,11 @@ class CommandedOperator:
         self.source = source
         self.channels = channels or {}
         self.event = None  # (t, text, warning) -> None, set by the session
-        self.target = [0.0, 0.0]  # x_target - x_home
-        self.velocity = [0.0, 0.0]
+        self.target = [0.0] * self.dim  # x_target - x_home, in the master tip's task space
+        self.velocity = [0.0] * self.dim
         self.moving_until = -1  # the first step x_target no longer moves
-        self.force_command = [0.0, 0.0]
+        self.force_command = [0.0] * self.dim
+        self.clutch = False  # the console's pedal as commanded (the loop hands it to a task-space law)
         self.applied = 0
         self._drop_reported = False
 
@@ -302,33 +321,36 @@ class CommandedOperator:
                 self._apply(k, t, command)
         if k < self.moving_until:
             dt = self.dt
-            for i in (0, 1):
+            for i in range(self.dim):
                 self.target[i] = min(MAX_TARGET, max(-MAX_TARGET, self.target[i] + self.velocity[i] * dt))
-        ix = self.kh * self.target[0] + self.force_command[0]
-        iy = self.kh * self.target[1] + self.force_command[1]
-        intent = operator_kernels.spatial((ix, iy), self.dim)
+        intent = [self.kh * self.target[i] + self.force_command[i] for i in range(self.dim)]
         out = [0.0] * self.dim
         impedance_force(self.params, 0, self.state, 0, list(tip), 0, list(tip_velocity), 0, intent, 0, out, 0)
         if k % self.log_every == 0 and OPERATOR_TOPIC in self.channels:
             moving = k < self.moving_until
-            vertical = HOME_Y if self.dim == 2 else HOME_Y + 1  # planar2's y; an MJCF arm's z
             self.channels[OPERATOR_TOPIC].log(orjson.dumps({
-                "t": t, "target": [self.state[HOME_X] + self.target[0], self.state[vertical] + self.target[1]],
-                "velocity": self.velocity if moving else [0.0, 0.0], "force": self.force_command,
-                "intent": [ix, iy]}), log_time=round(t * 1e9))
+                "t": t, "target": [self.state[HOME_X + i] + self.target[i] for i in range(self.dim)],
+                "velocity": self.velocity if moving else [0.0] * self.dim, "force": self.force_command,
+                "intent": intent}), log_time=round(t * 1e9))
         if self.event is not None:
             self._report(t)
         return tuple(out)
 
     def _apply(self, k: int, t: float, command: dict) -> None:
+        if self.dim == 2 and any(len(command.get(name, ())) == 3 for name in VECTORS):
+            self.source.drop("an [x, y, z] vector for planar2, which moves in its plane")
+            return
+        spatial = lambda values: operator_kernels.spatial(values, self.dim)  # noqa: E731
         if "target" in command:
-            self.target = list(command["target"])
+            self.target = spatial(command["target"])
             self.moving_until = -1
         if "velocity" in command:
-            self.velocity = list(command["velocity"])
+            self.velocity = spatial(command["velocity"])
             self.moving_until = k + round(command["hold"] / self.dt)
         if "force" in command:
-            self.force_command = list(command["force"])
+            self.force_command = spatial(command["force"])
+        if "clutch" in command:
+            self.clutch = command["clutch"]
         self.applied += 1
         channel = self.channels.get(COMMAND_TOPIC)
         if channel is not None:

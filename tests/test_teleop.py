@@ -72,7 +72,9 @@ def test_a_command_is_read_as_it_will_be_applied_and_logged(message, command):
     (b'{"target": [0.31, 0]}', "target[0] = 0.31: more than 0.3 m"),
     (b'{"target": [0, -1e400]}', "not JSON"),  # orjson refuses what overflows a double
     (b'{"target": [0, 1e308]}', "target[1] = 1e+308: more than 0.3 m"),
-    (b'{"target": [0.1]}', "not a pair"),
+    (b'{"target": [0.1]}', "is not [horizontal, vertical] or [x, y, z]"),
+    (b'{"target": [0.1, 0, 0, 0]}', "is not [horizontal, vertical] or [x, y, z]"),
+    (b'{"clutch": 1}', "clutch is not true or false"),
     (b'{"target": [0.1, "up"]}', "target[1] is not a number"),
     (b'{"target": [true, 0]}', "target[0] is not a number"),
     (b'{"force": [0, 51]}', "more than 50 N"),
@@ -81,8 +83,9 @@ def test_a_command_is_read_as_it_will_be_applied_and_logged(message, command):
     (b'{"velocity": [0.1, 0], "hold": -1}', "hold = -1"),
     (b'{"target": [0, 0], "hold": 1}', "hold without a velocity"),
     (orjson.dumps(twist(x=1.0)), "linear.x = 1: more than 0.5 m/s"),  # the Teleop panel's default value
-    (orjson.dumps({**TWIST_ZERO, "angular": {"x": 0, "y": 0, "z": 1}}), "angular.z = 1: the master moves in"),
-    (orjson.dumps(twist(y=0.1)), "linear.y = 0.1"),
+    (orjson.dumps({**TWIST_ZERO, "angular": {"x": 0, "y": 0, "z": 1}}),
+     "angular.z = 1: the hand's commands move the tip"),
+    (orjson.dumps(twist(y=0.6)), "linear.y = 0.6: more than 0.5 m/s"),
     (b'{"linear": [1, 2]}', "linear is not an object"),
     (b'{"linear": {"w": 1}}', "linear is not an object"),
 ])
@@ -386,3 +389,34 @@ def test_a_flood_of_commands_is_dropped_past_what_waits_for_one_step():
         commands.offer(b'{"force": [0, 1]}')
     assert commands.dropped == 5 and "waiting" in commands.first_drop
     assert len(commands.take(0)) == MAX_WAITING and commands.take(1) == []
+
+
+def test_a_person_drives_an_mjcf_master_in_3_d_and_works_the_clutch(tmp_path):
+    """On a task-space run (MTM to PSM): an [x, y, z] target moves the handle sideways (y), and
+    {"clutch": true} / {"clutch": false} press and release the pedal at the steps they apply (the
+    slave holds its target meanwhile); the session replays byte for byte from its log."""
+    task = ['controller.law="task_pf"', 'master.arm="mtm"', 'slave.arm="psm"', 'simulation.integrator="implicitfast"',
+            'tissue.contact="unilateral"', "tissue.surface_offset=-1.0", "simulation.duration=1.5",
+            "operator.stiffness=400.0", "operator.damping=10.0", "simulation.log_rate=1000",
+            "channel.forward_delay=0.0", "channel.backward_delay=0.0"]
+    commands = [(100, {"target": [0.0, 0.03, 0.0], "from": "command"}),
+                (600, {"clutch": True, "from": "command"}), (700, {"target": [0.0, 0.0, 0.0], "from": "command"}),
+                (1100, {"clutch": False, "from": "command"})]
+    result, log = _run(tmp_path, "pedal", task, commands)
+    fields = read_state_log(log)
+    handle, target, clutch = fields["master.tip"], fields["task.target"], fields["task.clutch"]
+    assert handle[590, 1] - handle[0, 1] > 0.02  # sideways: y, which a pair cannot reach
+    assert target[590, 1] - target[0, 1] == pytest.approx(0.2 * (handle[590, 1] - handle[0, 1]), abs=1e-12)
+    assert np.array_equal(np.flatnonzero(clutch), np.arange(600, 1100))
+    assert np.ptp(target[600:1100], axis=0).max() == 0.0 and handle[1090, 1] - handle[0, 1] < 0.01
+    assert result.summary()["task"]["clutch_count"] == 1
+    # the replay of the logged session is the same run
+    logged = logged_session(log)[1]
+    _, again = _run(tmp_path, "again", task, logged)
+    assert _state_bytes(again) == _state_bytes(log)
+
+
+def test_an_x_y_z_command_to_planar2_is_dropped_and_counted(tmp_path):
+    result, _ = _run(tmp_path, "planar", ["simulation.duration=0.2"],
+                     [(10, {"target": [0.0, 0.01, 0.0], "from": "command"})])
+    assert result.summary()["operator"]["dropped"] == 1

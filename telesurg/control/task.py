@@ -120,8 +120,8 @@ FIXED = 44
 
 # -- state (one layout for both sides) -----------------------------------------------------------
 (S_STARTED, S_AM, S_AS, S_RALIGN, S_PSTAR, S_RSTAR, S_VSTAR, S_WSTAR, S_CPREV, S_EPOCH, S_XD, S_JAW, S_RM0,
- S_PRESSES) = (0, 1, 4, 7, 16, 19, 28, 31, 34, 35, 36, 39, 40, 49)
-STATE = 50
+ S_PRESSES, S_LIVE_CLUTCH) = (0, 1, 4, 7, 16, 19, 28, 31, 34, 35, 36, 39, 40, 49, 50)
+STATE = 51  # S_LIVE_CLUTCH: the pedal as a person presses it live (telesurg.teleop; the python engine writes it)
 
 # -- the row's task block (U[H_R_TASK] + ...) ----------------------------------------------------
 (R_TARGET, R_TARGET_QUAT, R_ORIENTATION, R_FEEDBACK, R_FEEDBACK_ERROR, R_CLUTCH, R_HELD_CLUTCH, R_JAW,
@@ -235,8 +235,10 @@ def margin(config: SlaveGains, network: dict, scenario) -> float | None:
 # == small vector kernels ==========================================================================
 
 @kernel
-def clutch_pressed(U, p, t):
-    """1.0 while t lies in one of the pedal's intervals [t0, t1), else 0.0."""
+def clutch_pressed(U, p, s, t):
+    """1.0 while the pedal is pressed: t in one of teleop.clutch's [t0, t1), or a person pressing it."""
+    if U[s + S_LIVE_CLUTCH] != 0.0:
+        return 1.0
     c = p + int(U[p + P_A_CLUTCH])
     for i in range(int(U[c])):
         if U[c + 1 + 2 * i] <= t < U[c + 2 + 2 * i]:
@@ -388,11 +390,11 @@ def grip_target(U, port, p, t, home):
 
 @kernel
 def master_message(U, port, t):
-    p = int(U[port + SIDE_LAW_P])
+    p, s = int(U[port + SIDE_LAW_P]), int(U[port + SIDE_LAW_S])
     tw = int(U[port + SIDE_TASK])
     out, tip, tipv, h = (int(U[port + SIDE_OUT]), int(U[port + SIDE_TIP]), int(U[port + SIDE_TIPV]),
                          int(U[port + SIDE_HELD]))
-    c = clutch_pressed(U, p, t)
+    c = clutch_pressed(U, p, s, t)
     if U[p + P_KIND] == WAVE:
         scale, r = U[p + P_SCALE], p + P_REG
         xx, xy, xz = 0.0, 0.0, 0.0
@@ -427,7 +429,7 @@ def master_torque(U, port, xpos, xmat, t):
     q, dq, tau, h = int(U[port + SIDE_Q]), int(U[port + SIDE_DQ]), int(U[port + SIDE_TAU]), int(U[port + SIDE_HELD])
     tip, tipv = int(U[port + SIDE_TIP]), int(U[port + SIDE_TIPV])
     kind, r = U[p + P_KIND], p + P_REG
-    c = clutch_pressed(U, p, t)
+    c = clutch_pressed(U, p, s, t)
     if U[s + S_STARTED] == 0.0:
         U[s + S_STARTED] = 1.0
         U[s + S_CPREV] = c

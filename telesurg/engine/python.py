@@ -21,7 +21,7 @@ import numpy as np
 
 from telesurg import layout as L
 from telesurg.config import shown
-from telesurg.control import LAWS
+from telesurg.control import LAWS, task
 from telesurg.engine import hooks
 from telesurg.engine.components import Buffer, fill, lay_out, pack, side_context, without_draws
 from telesurg.engine.run import BufferRun
@@ -263,6 +263,9 @@ class ClosedLoop:
             force = self.operator.force(t, self._vector(self._port(0, L.SIDE_TIP), n),
                                         self._vector(self._port(0, L.SIDE_TIPV), n))
             self._write(int(U[L.H_R_FH]), force, n)
+            clutch = getattr(self.operator, "clutch", None)
+            if clutch is not None and U[L.H_TASK] != 0.0:  # a person's pedal (telesurg.teleop), MODELS.md 8
+                U[self._port(0, L.SIDE_LAW_S) + task.S_LIVE_CLUTCH] = 1.0 if clutch else 0.0
         elif stage == hooks.STAGE_TISSUE:
             self._tissue(t, k)
         elif stage == hooks.STAGE_MESSAGE:
