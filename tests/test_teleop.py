@@ -420,3 +420,39 @@ def test_an_x_y_z_command_to_planar2_is_dropped_and_counted(tmp_path):
     result, _ = _run(tmp_path, "planar", ["simulation.duration=0.2"],
                      [(10, {"target": [0.0, 0.01, 0.0], "from": "command"})])
     assert result.summary()["operator"]["dropped"] == 1
+
+
+def test_a_person_works_the_clutch_of_a_task_space_run_over_websocket(tmp_path):
+    """A live MTM-to-PSM session: a Publish panel's [x, y, z] target and the Clutch press/release buttons'
+    messages reach the run; summary.json counts one press and three commands."""
+    from websockets.sync.client import connect
+
+    out = tmp_path / "console"
+    proc = subprocess.Popen([sys.executable, "-m", "telesurg", "run", "dvrk-ring-path", "--live", "--port", "0",
+                             "--realtime", "1", "--operator", "foxglove", "--set", "simulation.duration=4",
+                             "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        url = read_line(proc, "live view: ", timeout=60)[0].split()[2]
+        with connect(url, subprotocols=["foxglove.sdk.v1"], open_timeout=10, close_timeout=2) as ws:
+            client = FoxgloveClient(ws)
+            client.pump(lambda: client.info is not None and COMMAND_TOPIC in client.channels)
+            client.subscribe(1, COMMAND_TOPIC)
+            client.advertise(10, COMMAND_TOPIC, COMMAND_SCHEMA_NAME)
+            time.sleep(0.2)
+            client.publish(10, {"target": [0.0, 0.02, -0.01]})
+            time.sleep(0.5)
+            client.publish(10, {"clutch": True})
+            time.sleep(0.5)
+            client.publish(10, {"clutch": False})
+            client.pump(lambda: len(client.echoed(1)) == 3)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(timeout=10)
+    assert proc.returncode == 0, err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["operator"]["commands"] == 3 and summary["operator"]["dropped"] == 0
+    assert summary["task"]["clutch_count"] == 1
+    clutch = read_state_log(out)["task.clutch"]
+    assert 0 < clutch.sum() < len(clutch)
