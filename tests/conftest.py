@@ -1,7 +1,10 @@
+import os
+
 import mujoco
 import pytest
 
 from telesurg.model import build_plant
+from telesurg.offscreen import probe
 from telesurg.scenario import Scenario, load_scenario
 
 
@@ -41,3 +44,27 @@ def odd_arms() -> Scenario:
 @pytest.fixture(scope="session")
 def odd_plant(odd_arms):
     return build_plant(odd_arms)
+
+
+@pytest.fixture(scope="module")
+def gl_backend():
+    """The MUJOCO_GL this machine can render with (tests/test_render.py, test_task_views.py); skip the GL
+    tests where there is none."""
+    preset = os.environ.get("MUJOCO_GL")
+    if preset:
+        reason = probe(preset)
+        if reason is not None:
+            pytest.skip(f"MUJOCO_GL={preset} cannot create an offscreen context: {reason}")
+        yield preset
+        return
+    reasons = {}
+    for backend in ("egl", "osmesa"):
+        reasons[backend] = probe(backend)
+        if reasons[backend] is None:
+            os.environ["MUJOCO_GL"] = backend
+            try:
+                yield backend
+            finally:
+                del os.environ["MUJOCO_GL"]
+            return
+    pytest.skip(f"no offscreen OpenGL backend: EGL: {reasons['egl']}; OSMesa: {reasons['osmesa']}")

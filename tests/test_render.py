@@ -41,29 +41,6 @@ WIDTH, HEIGHT = 320, 240  # small: the tests check frames, not looks
 
 
 @pytest.fixture(scope="module")
-def gl_backend():
-    """The MUJOCO_GL this machine can render with; skip the GL tests where there is none."""
-    preset = os.environ.get("MUJOCO_GL")
-    if preset:
-        reason = probe(preset)
-        if reason is not None:
-            pytest.skip(f"MUJOCO_GL={preset} cannot create an offscreen context: {reason}")
-        yield preset
-        return
-    reasons = {}
-    for backend in ("egl", "osmesa"):
-        reasons[backend] = probe(backend)
-        if reasons[backend] is None:
-            os.environ["MUJOCO_GL"] = backend
-            try:
-                yield backend
-            finally:
-                del os.environ["MUJOCO_GL"]
-            return
-    pytest.skip(f"no offscreen OpenGL backend: EGL: {reasons['egl']}; OSMesa: {reasons['osmesa']}")
-
-
-@pytest.fixture(scope="module")
 def run_dir(tmp_path_factory):
     """A 2 s run of the paper scenario (the arms move throughout)."""
     out = tmp_path_factory.mktemp("run")

@@ -5,7 +5,6 @@ logs, every topic one it writes); the video with real offscreen GL and ffmpeg (s
 where no offscreen GL backend can be created).
 """
 
-import os
 import re
 from pathlib import Path
 
@@ -17,7 +16,6 @@ from test_foxglove_layout import problems_of
 
 from telesurg.foxglove_layouts import TASK_KIND, RunShape, for_log, layout
 from telesurg.mcaplog import read_state_log
-from telesurg.offscreen import probe
 from telesurg.render import INSET_BORDER, INSET_MARGIN, INSET_SHARE, VideoSettings, frame_times, render_video
 from telesurg.runner import simulate
 from telesurg.scenario import load_scenario
@@ -100,29 +98,6 @@ def test_the_task_layout_plots_the_target_against_the_tip_and_the_clutch(task_ru
     forces = [p["value"] for p in panels["Plot!force_feedback"]["paths"]]
     assert forces == ([f"/telesurg/state.task.feedback_force[{i}]" for i in range(3)]
                       + [f"/telesurg/state.task.feedback_error[{i}]" for i in range(3)])
-
-
-@pytest.fixture(scope="module")
-def gl_backend():
-    """The MUJOCO_GL this machine can render with; skip the video test where there is none."""
-    preset = os.environ.get("MUJOCO_GL")
-    if preset:
-        reason = probe(preset)
-        if reason is not None:
-            pytest.skip(f"MUJOCO_GL={preset} cannot create an offscreen context: {reason}")
-        yield preset
-        return
-    reasons = {}
-    for backend in ("egl", "osmesa"):
-        reasons[backend] = probe(backend)
-        if reasons[backend] is None:
-            os.environ["MUJOCO_GL"] = backend
-            try:
-                yield backend
-            finally:
-                del os.environ["MUJOCO_GL"]
-            return
-    pytest.skip(f"no offscreen OpenGL backend: EGL: {reasons['egl']}; OSMesa: {reasons['osmesa']}")
 
 
 def test_a_task_run_renders_to_an_mp4_with_the_tip_view_and_the_master_inset(task_run, gl_backend, tmp_path):
