@@ -42,14 +42,18 @@ MAGIC = 7310573.0  # "telesurg" in no particular encoding: marks userdata as our
  H_TISSUE_BODY, H_CT, H_XFRC_T, H_TISSUE_AXIS,
  H_R_FH, H_R_FE, H_R_SYNC, H_R_HEIGHT, H_R_REMOTE, H_R_AGE_F, H_R_AGE_B, H_R_PENETRATION, H_R_CONTACT,
  H_R_ACTIVE, H_R_TISSUE_POS, H_R_TISSUE_QUAT, H_R_QPOS, H_PAYLOAD,
- H_TASK, H_MESSAGE, H_ZERO, H_R_TASK, H_TASK_ACC) = range(66)
-HEADER = 66
+ H_TASK, H_MESSAGE, H_ZERO, H_R_TASK, H_TASK_ACC,
+ H_BOOK, H_LOG_MAP, H_LOG_COUNT, H_PASSIVITY_ACC) = range(70)
+HEADER = 70
 
 # -- a side's port: absolute offsets into U, except the counts --------------------------------
 (SIDE_ROLE, SIDE_N, SIDE_DIM, SIDE_LAW, SIDE_ARM, SIDE_WORK, SIDE_LAW_P, SIDE_LAW_S,
  SIDE_Q, SIDE_DQ, SIDE_TAU, SIDE_THETA, SIDE_NTHETA, SIDE_TIP, SIDE_QUAT, SIDE_TIPV, SIDE_FORCE,
- SIDE_OUT, SIDE_HELD, SIDE_SCRATCH, SIDE_USER, SIDE_TASK) = range(22)
-SIDE_FIELDS = 22
+ SIDE_OUT, SIDE_HELD, SIDE_SCRATCH, SIDE_USER, SIDE_TASK, SIDE_MEASURED, SIDE_BOOK) = range(24)
+SIDE_FIELDS = 24
+# SIDE_MEASURED: where this side's force sensor reads (the master: F_h, the row's operator_force; the slave:
+# F_e, its tissue_force), absolute. SIDE_BOOK: where the held payload carries the other side's E_in (MODELS.md
+# 9.1), absolute; -1 for a law without an energy book.
 MASTER, SLAVE = 0.0, 1.0
 
 # Run status (H_STATUS) and why a run diverged (H_REASON)
@@ -73,14 +77,32 @@ TASK_ROW_FIELDS = (("target", 3), ("target_quaternion", 4), ("orientation_error"
                    ("operator_torque", 3))
 
 
-def message_width(n: int, task: bool = False) -> int:
-    """A law's message: 2 n floats in joint space; the task-space port's else."""
-    return TASK_MESSAGE if task else 2 * n
+def message_width(n: int, task: bool = False, law: int | None = None) -> int:
+    """A law's message: 2 n floats in joint space (``law``: a law's own width, when it sends more); the
+    task-space port's else."""
+    if task:
+        return TASK_MESSAGE
+    return 2 * n if law is None else law
 
 
-def payload_width(n: int, dim: int, task: bool = False) -> int:
-    """What a channel packet carries: the sender's message, the master's q (n) and its tip (dim)."""
-    return message_width(n, task) + n + dim
+def payload_width(n: int, dim: int, task: bool = False, law: int | None = None, book: bool = False) -> int:
+    """What a channel packet carries: the sender's message, the master's q (n) and its tip (dim), then,
+    for a law with an energy book (MODELS.md 9.1), the sender's E_in."""
+    return message_width(n, task, law) + n + dim + (1 if book else 0)
+
+
+# -- the energy book (MODELS.md 9.1): the head of a book-keeping law's state ------------------------------
+B_IN, B_OUT, B_DISSIPATED, B_ALLOWANCE, B_TANK = range(5)
+BOOK = 5
+#: The book's fields in a row, after the others: (field, side, state entry)
+BOOK_ROW_FIELDS = (("energy.master_in", 0, B_IN), ("energy.master_out", 0, B_OUT),
+                   ("energy.slave_in", 1, B_IN), ("energy.slave_out", 1, B_OUT),
+                   ("energy.master_dissipated", 0, B_DISSIPATED), ("energy.slave_dissipated", 1, B_DISSIPATED))
+TANK_ROW_FIELDS = (("tank.master", 0, B_TANK), ("tank.slave", 1, B_TANK))
+# The passivity accumulators: each side's largest E_out - allowance (every step), then over logged
+# samples in contact: sum |F_h - F_e|^2, sum |F_e|^2 and their count (the transparency, MODELS.md 9.4).
+(P_VIOLATION_M, P_VIOLATION_S, P_TRANSPARENCY_SQ, P_FORCE_SQ, P_TRANSPARENCY_N) = range(5)
+PASSIVITY_ACCUMULATORS = 5
 
 
 def scratch_size(n: int, p: int) -> int:
@@ -114,6 +136,7 @@ class RowLayout:
     quaternion: tuple[bool, bool]  # whether each tip's orientation is logged
     nq: int
     task: bool = False  # a task-space law: the task block, and sync_error is the tip's tracking error (3)
+    law_fields: tuple[tuple[str, int], ...] = ()  # a law's own fields (energy book, estimates), after the rest
     offsets: dict[str, int] = field(default_factory=dict)
     widths: dict[str, int] = field(default_factory=dict)
 
@@ -133,9 +156,10 @@ class RowLayout:
 
 
 def row_layout(n: tuple[int, int], dim: tuple[int, int], theta: tuple[int, int], quaternion: tuple[bool, bool],
-               nq: int, task: bool = False) -> RowLayout:
+               nq: int, task: bool = False, law_fields: tuple[tuple[str, int], ...] = ()) -> RowLayout:
     """The row for arms of n joints and task dimension dim, laws logging theta parameters, nq positions;
-    ``task``: a task-space law's block (telesurg.control.task.ROW_FIELDS) after the others."""
+    ``task``: a task-space law's block (TASK_ROW_FIELDS) after the others; ``law_fields``: the law's own
+    ("group.name", width), last (the energy book: BOOK_ROW_FIELDS)."""
     fields: list[tuple[str, int]] = [("step", 1), ("t", 1)]
     for i, side in enumerate(("master", "slave")):
         fields += [(f"{side}.q", n[i]), (f"{side}.dq", n[i]), (f"{side}.tau", n[i]),
@@ -149,7 +173,8 @@ def row_layout(n: tuple[int, int], dim: tuple[int, int], theta: tuple[int, int],
             fields.append((f"{side}.tip_quaternion", 4))
     if task:
         fields += [(f"task.{name}", width) for name, width in TASK_ROW_FIELDS]
-    layout = RowLayout(n, dim, theta, quaternion, nq, task)
+    fields += list(law_fields)
+    layout = RowLayout(n, dim, theta, quaternion, nq, task, tuple(law_fields))
     at = 0
     for name, width in fields:
         layout.offsets[name] = at

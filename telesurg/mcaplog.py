@@ -94,7 +94,35 @@ def state_schema(row: RowLayout) -> dict[str, Any]:
         schema["properties"]["sync_error"] = _vec(3, "the slave tip's tracking error p* - p_s, world axes, m")
         schema["properties"]["task"] = TASK_SCHEMA
         schema["required"].append("task")
+    groups: dict[str, dict[str, Any]] = {}
+    for name, width in row.law_fields:  # the law's energy book and estimates (docs/MODELS.md section 9)
+        group, _, key = name.partition(".")
+        doc = law_field_doc(name)
+        groups.setdefault(group, {})[key] = {"type": "number", "description": doc} if width == 1 else _vec(width, doc)
+    for group, properties in groups.items():
+        schema["properties"][group] = {"type": "object", "description": GROUP_DOCS.get(group, ""),
+                                       "properties": properties}
+        schema["required"].append(group)
     return schema
+
+
+GROUP_DOCS = {"energy": "the energy book at each side's port (docs/MODELS.md 9.1)",
+              "tank": "the energy tanks (docs/MODELS.md 9.3)",
+              "mmt": "the slave's environment model and the master's rendering (docs/MODELS.md 9.5)"}
+
+
+def law_field_doc(name: str) -> str:
+    """The description of a law's logged field (telesurg.engine.components.law_fields)."""
+    from telesurg.control import LAWS
+    from telesurg.engine.components import BOOK_DOCS
+
+    if name in BOOK_DOCS:
+        return BOOK_DOCS[name]
+    for law in LAWS.values():
+        for field, _, _, _, doc in getattr(law, "log_fields", lambda n, dim: [])(1, 3):
+            if field == name:
+                return doc
+    return ""
 
 
 _TASK_FIELDS = {

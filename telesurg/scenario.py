@@ -571,13 +571,15 @@ def _check_arms(s: Scenario, arms: dict[str, _ArmChoice]) -> None:
                                     f"range is [{low:g}, {high:g}]")
     n = m.n
     c = s.controller
-    joint_tables = () if s.task_space else (("", c), ("pd.", c.pd), ("passive_pd.", c.passive_pd), ("wave.", c.wave))
+    joint_tables = () if s.task_space else (("", c), *((f"{name}.", getattr(c, name)) for name, law in LAWS.items()
+                                                      if law.Config is not None and name not in TASK_LAWS))
     for table, config in joint_tables:
         for f in dataclasses.fields(config):
             value = getattr(config, f.name)
             if isinstance(value, tuple) and f.name != "theta_hat0" and len(value) != n:
                 raise ScenarioError(f"controller.{table}{f.name.rstrip('_')} = {shown(list(value))}: expected one "
                                     f"number for every joint, or a list of {n}{m.joints()}")
+    _check_passivity_laws(s)
     if m.planar and c.reference != "zero":
         raise ScenarioError(f"controller.reference = {shown(c.reference)}: planar2's adaptive law is the paper's, "
                             "about q = 0; \"home\" is for MJCF arms")
@@ -611,6 +613,25 @@ def _check_arms(s: Scenario, arms: dict[str, _ArmChoice]) -> None:
                                 "for MJCF arms")
     elif math.hypot(*t.normal) < 1e-9:
         raise ScenarioError(f"tissue.normal = {shown(list(t.normal))}: must not be zero")
+
+
+def _check_passivity_laws(s: Scenario) -> None:
+    """energy_tank's tank levels are ordered; four_channel's transparent channels are derived, not given."""
+    c = s.controller
+    if c.law == "energy_tank":
+        e = c.energy_tank
+        if not e.tank_min < e.tank_initial <= e.tank_max:
+            raise ScenarioError(f"controller.energy_tank: tank_min = {e.tank_min!r}, tank_initial = "
+                                f"{e.tank_initial!r}, tank_max = {e.tank_max!r}: expected tank_min < tank_initial "
+                                "<= tank_max (J)")
+    if c.law == "four_channel" and c.four_channel.transparent:
+        from telesurg.control.four_channel import DERIVED
+
+        given = [name for name in DERIVED if getattr(c.four_channel, name) is not None]
+        if given:
+            raise ScenarioError(f"controller.four_channel.{given[0]} = {shown(getattr(c.four_channel, given[0]))}: "
+                                "transparent = true derives C_1..C_4 from Lawrence's conditions; set "
+                                "controller.four_channel.transparent = false to give them yourself")
 
 
 def _check_task_space(s: Scenario, arms: dict[str, _ArmChoice]) -> None:

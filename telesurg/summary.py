@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 
+from telesurg import layout as L
 from telesurg import metrics as M
 from telesurg.control import LAWS
 from telesurg.network.plan import network_summary
@@ -93,6 +94,7 @@ def run_summary(scenario, *, status: str, message: str, steps: int, wall_seconds
         config = getattr(scenario.controller, law) if module.Config is not None else scenario.controller
         margin = module.margin(config, network, scenario)
         margin = None if margin is None else _or_none(margin)
+    passivity, transparency = _passivity(scenario, a)
     return {
         "status": status,
         "message": message,
@@ -109,8 +111,81 @@ def run_summary(scenario, *, status: str, message: str, steps: int, wall_seconds
         "network": network,
         "controller": {"law": law, "margin": margin},
         **({"task": task} if task is not None else {}),
+        **({"passivity": passivity} if passivity is not None else {}),
+        **({"transparency": transparency} if transparency is not None else {}),
+        **({"mmt": _mmt(scenario, a)} if law == "mmt" else {}),
         "files": files,
     }
+
+
+PASSIVITY_DEFINITION = ("max over steps of E_out(k) - A(k) per side (J): the energy a port put out beyond its "
+                        "allowance, the other side's E_in in the held packet (energy_tank: its tank above H_min); "
+                        "<= 0 is passive (MODELS.md 9.1)")
+TRANSPARENCY_DEFINITION = ("RMS |tau_h - tau_e| / RMS |tau_e| over logged samples in contact, tau_h = J_m^T F_h and "
+                           "tau_e = J_s^T F_e (N m; Lawrence's ideal F_h = F_e, in the joints the laws couple; "
+                           "MODELS.md 9.4)")
+
+
+def _tail(scenario, a: list[float]) -> list[float] | None:
+    """The accumulators' last entries (telesurg.engine.run): the passivity block, both books, then the
+    slave state entries the law reports (its SUMMARY_STATE)."""
+    law = LAWS.get(scenario.controller.law)
+    extra = len(getattr(law, "SUMMARY_STATE", ()))
+    size = L.PASSIVITY_ACCUMULATORS + 2 * L.BOOK + extra
+    return a[-size:] if len(a) >= size else None
+
+
+def _passivity(scenario, a: list[float]) -> tuple[dict | None, dict | None]:
+    """summary.json "passivity" (laws with an energy book) and "transparency" (joint-space runs)."""
+    tail = _tail(scenario, a)
+    if tail is None:
+        return None, None
+    book = LAWS.get(scenario.controller.law)
+    transparency = None
+    if not scenario.task_space:
+        count, force_sq = tail[L.P_TRANSPARENCY_N], tail[L.P_FORCE_SQ]
+        transparency = {
+            "definition": TRANSPARENCY_DEFINITION,
+            "samples": int(count),
+            "torque_error_rms": math.sqrt(tail[L.P_TRANSPARENCY_SQ] / count) if count else None,
+            "relative_error": math.sqrt(tail[L.P_TRANSPARENCY_SQ] / force_sq) if force_sq > 0.0 else None,
+        }
+    if book is None or not getattr(book, "ENERGY_BOOK", False):
+        return None, transparency
+    at = L.PASSIVITY_ACCUMULATORS
+    books = {side: tail[at + i * L.BOOK:at + (i + 1) * L.BOOK] for i, side in enumerate(("master", "slave"))}
+    violation = {side: (None if math.isinf(tail[L.P_VIOLATION_M + i]) else tail[L.P_VIOLATION_M + i])
+                 for i, side in enumerate(("master", "slave"))}
+    out = {
+        "definition": PASSIVITY_DEFINITION,
+        "violation": violation,
+        "allowance": {side: b[L.B_ALLOWANCE] for side, b in books.items()},
+        "energy": {f"{side}_{name}": b[entry] for side, b in books.items()
+                   for name, entry in (("in", L.B_IN), ("out", L.B_OUT), ("dissipated", L.B_DISSIPATED))},
+    }
+    if getattr(book, "TANK", False):
+        out["tank"] = {side: b[L.B_TANK] for side, b in books.items()}
+        tank_min = scenario.controller.energy_tank.tank_min
+        out["tank_lowest"] = {side: (None if v is None else tank_min - v) for side, v in violation.items()}
+    return out, transparency
+
+
+def _mmt(scenario, a: list[float]) -> dict:
+    """summary.json "mmt" (MODELS.md 9.5): the slave's final estimate, and the tissue's true values where
+    its model has them (elastic: k; kelvin_voigt: k and b)."""
+    tail = _tail(scenario, a)
+    k, b, rest, samples = tail[-4:]
+    out = {"stiffness": k, "damping": b, "rest": rest, "samples": int(samples),
+           "true_stiffness": None, "true_damping": None, "stiffness_error": None, "damping_error": None}
+    t = scenario.tissue
+    config = t.model_config()
+    if t.model in ("elastic", "kelvin_voigt"):
+        out["true_stiffness"] = config.stiffness
+        out["stiffness_error"] = (k - config.stiffness) / config.stiffness
+    if t.model == "kelvin_voigt":
+        out["true_damping"] = config.damping
+        out["damping_error"] = (b - config.damping) / config.damping
+    return out
 
 
 TRACKING_DEFINITION = ("p* - p_s, m, per world axis: the slave tip's error against its target from the dVRK "

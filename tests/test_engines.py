@@ -101,6 +101,18 @@ def test_the_paper_scenario(tmp_path, integrator):
     assert status == "ok"
 
 
+def passivity_variants(law: str, pick) -> list[str]:
+    """The MODELS.md 9 laws' switches, drawn: TDPA's and the tanks' base couplings, a nearly empty tank, the
+    four-channel's local force feedback, MMT rendering from its first contact sample."""
+    return {"tdpa": [f'controller.tdpa.base="{pick(["pp", "pf"])}"',
+                     f"controller.tdpa.velocity_threshold={pick([0.0, 0.05])}"],
+            "energy_tank": [f'controller.energy_tank.base="{pick(["pd", "pf"])}"',
+                            f"controller.energy_tank.tank_initial={pick([0.02, 0.5])}"],
+            "four_channel": [f"controller.four_channel.c5={pick([0.0, -0.5])}",
+                             f"controller.four_channel.c6={pick([0.0, 0.5])}"],
+            "mmt": [f"controller.mmt.min_samples={pick([1, 20])}"]}.get(law, [])
+
+
 def random_scenario(rng: np.random.Generator, index: int, trace_dir) -> list[str]:
     """One scenario's --set list: a law, a tissue, a contact mode, a motion, an intent and a channel."""
     pick = lambda items: items[int(rng.integers(len(items)))]  # noqa: E731
@@ -114,6 +126,8 @@ def random_scenario(rng: np.random.Generator, index: int, trace_dir) -> list[str
         args.append(f"controller.leakage={pick([0.0, 0.5, 3.0])}")
     elif hasattr(getattr(ControllerConfig(), law, None), "gravity"):
         args.append(f'controller.{law}.gravity="{pick(["estimate", "true", "none"])}"')
+    variants = np.random.default_rng(index)  # its own stream: the other draws stay as they were
+    args += passivity_variants(law, lambda items: items[int(variants.integers(len(items)))])
     model = list(TISSUES)[index % len(TISSUES)]
     args.append(f'tissue.model="{model}"')
     if model == "fractional":
@@ -157,7 +171,7 @@ def random_scenario(rng: np.random.Generator, index: int, trace_dir) -> list[str
     return args
 
 
-SCENARIOS = 20
+SCENARIOS = 24  # three per joint-space law
 
 
 @pytest.mark.parametrize("index", range(SCENARIOS))
@@ -212,14 +226,18 @@ def random_arm_scenario(rng: np.random.Generator, index: int, folder) -> list[st
         args += [f"controller.leakage={pick([0.0, 0.5])}", f"controller.theta_hat0_scale={pick([0.5, 1.0])}",
                  f"controller.coupling_gain={damping}"]
     else:
-        table = {"pd": ("stiffness", "damping"), "passive_pd": ("stiffness", "velocity_gain"),
-                 "wave": ("stiffness", "damping")}[law]
+        table = {"passive_pd": ("stiffness", "velocity_gain"), "four_channel": ("cs_position", "cs_velocity")
+                 }.get(law, ("stiffness", "damping"))
         args += [f"controller.{law}.{table[0]}={stiffness}", f"controller.{law}.{table[1]}={damping}",
                  f'controller.{law}.gravity="{pick(["estimate", "true", "none"])}"']
         if law == "passive_pd":
             args.append(f"controller.passive_pd.extra_damping={damping}")
         if law == "wave":
             args.append(f"controller.wave.impedance={damping}")
+        if law == "four_channel":
+            args += [f"controller.four_channel.cm_position={stiffness}", f"controller.four_channel.cm_velocity={damping}",
+                     f"controller.four_channel.c5={pick([0.0, -0.5])}"]
+        args += passivity_variants(law, pick)
     model = list(TISSUES)[index % len(TISSUES)]
     args.append(f'tissue.model="{model}"')
     if model == "fractional":

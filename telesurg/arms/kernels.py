@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 
 from telesurg.arms import chain
-from telesurg.dynamics import gravity_terms, tip_terms
+from telesurg.dynamics import gravity_terms, mass_matrix_terms, tip_terms
 from telesurg.kernel import kernel
 
 PLANAR2, CHAIN = 0.0, 1.0
@@ -54,6 +54,57 @@ def sense(P, p, W, w, qpos, qvel, xaxis, xanchor, site_xpos, Q, q, dq, tip, tipv
     Q[tipv] = vx
     Q[tipv + 1] = vy
     Q[tipv + 2] = vz
+
+
+@kernel
+def jacobian_transpose(P, p, W, w, Q, q, tip, F, f, out):
+    """tau = J(q)^T F into Q[out:out+n]: the joint torques of the force F[f:f+dim] (N) at the tip, J the
+    tip's linear Jacobian (planar2: NOTES.md's 2x2 at Q[q:]; a chain: from the step's joint axes, the
+    tip at Q[tip:] from the mount, a joint off the tip's path taking 0). Needs :func:`sense` first."""
+    n = int(P[p + chain.N])
+    if P[p + chain.KIND] == PLANAR2:
+        e = p + int(P[p + chain.A_EXTRA])
+        l1, l2 = P[e + L1], P[e + L2]
+        q1, q12 = Q[q], Q[q] + Q[q + 1]
+        a = l1 * math.cos(q1) + l2 * math.cos(q12)
+        b = l1 * math.sin(q1) + l2 * math.sin(q12)
+        fx, fy = F[f], F[f + 1]
+        Q[out] = -b * fx + a * fy  # J = [[-b, -l2 s12], [a, l2 c12]] (telesurg.dynamics.tip_terms)
+        Q[out + 1] = -l2 * math.sin(q12) * fx + l2 * math.cos(q12) * fy
+        return
+    for j in range(n):
+        Q[out + j] = 0.0
+    x = Q[tip] + P[p + chain.BASE_X]
+    y = Q[tip + 1] + P[p + chain.BASE_Y]
+    z = Q[tip + 2] + P[p + chain.BASE_Z]
+    fx, fy, fz = F[f], F[f + 1], F[f + 2]
+    parent = p + int(P[p + chain.A_PARENT])
+    j = int(P[p + chain.TIP_DOF])
+    while j >= 0:
+        o = w + 6 * j
+        cx = W[o + 3] + (W[o + 1] * z - W[o + 2] * y)
+        cy = W[o + 4] + (W[o + 2] * x - W[o] * z)
+        cz = W[o + 5] + (W[o] * y - W[o + 1] * x)
+        Q[out + j] = cx * fx + cy * fy + cz * fz
+        j = int(P[parent + j])
+
+
+@kernel
+def rigid_body(P, p, W, w, xpos, xmat, Q, q, dq, v, a, T, t, out, scratch):
+    """M(q) a + C(q, q') v into Q[out:out+n] (no gravity) for parameters T[t:] (planar2: its 3; a chain:
+    10 per body + n), v = Q[v:], a = Q[a:]; C the Christoffel-consistent factorization (section 7).
+    ``scratch``: n doubles of Q. Needs :func:`sense` first."""
+    if P[p + chain.KIND] == PLANAR2:
+        m11, m12, m22 = mass_matrix_terms(Q[q + 1], T[t], T[t + 1], T[t + 2])
+        h = T[t + 1] * math.sin(Q[q + 1])
+        d1, d2, v1, v2, a1, a2 = Q[dq], Q[dq + 1], Q[v], Q[v + 1], Q[a], Q[a + 1]
+        Q[out] = m11 * a1 + m12 * a2 + (-h * d2 * v1 - h * (d1 + d2) * v2)
+        Q[out + 1] = m12 * a1 + m22 * a2 + h * d1 * v1
+        return
+    chain.inverse_dynamics(P, p, W, w, xpos, xmat, Q, dq, v, a, v, T, t, out, Q, scratch, False)
+    chain.gravity(P, p, W, w, xpos, xmat, T, t, scratch, Q)
+    for j in range(int(P[p + chain.N])):
+        Q[out + j] -= Q[scratch + j]
 
 
 @kernel

@@ -26,7 +26,20 @@ from typing import Any, Literal
 
 from telesurg.arms import kernels as arm_kernels
 from telesurg.kernel import Packed, kernel
-from telesurg.layout import SIDE_ARM, SIDE_Q, SIDE_WORK
+from telesurg.layout import (
+    B_ALLOWANCE,
+    B_DISSIPATED,
+    B_IN,
+    B_OUT,
+    BOOK,
+    SIDE_ARM,
+    SIDE_BOOK,
+    SIDE_LAW_S,
+    SIDE_MEASURED,
+    SIDE_Q,
+    SIDE_TIP,
+    SIDE_WORK,
+)
 
 Gravity = Literal["estimate", "true", "none"]
 
@@ -91,7 +104,56 @@ def gravity_compensation(U, port, xpos, xmat, T, t, out):
                         int(U[port + SIDE_Q]), T, t, out)
 
 
-__all__ = ["Gravity", "Packed", "SideContext", "gravity_compensation", "gravity_theta", "per_joint", "smallest"]
+@kernel
+def measured_torque(U, port, out):
+    """tau = J(q)^T F into U[out:out+n], F what this side's force sensor reads at step k (the master: F_h,
+    the slave: F_e; MODELS.md 9): the joint torques of that force at the tip."""
+    arm_kernels.jacobian_transpose(U, int(U[port + SIDE_ARM]), U, int(U[port + SIDE_WORK]), U,
+                                   int(U[port + SIDE_Q]), int(U[port + SIDE_TIP]), U, int(U[port + SIDE_MEASURED]),
+                                   out)
+
+
+@kernel
+def keep_book(U, port, dt, f, v, n, dissipated_power):
+    """One step of the energy book (MODELS.md 9.1), at the head of the law's state: P = -f . v (f =
+    U[f:f+n] the port's force on the arm side, v = U[v:v+n] the velocity it sees) into E_in or E_out,
+    dt d into D, and the allowance from the held packet (the other side's E_in)."""
+    s = int(U[port + SIDE_LAW_S])
+    power = 0.0
+    for j in range(n):
+        power -= U[f + j] * U[v + j]
+    if power > 0.0:
+        U[s + B_IN] += dt * power
+    else:
+        U[s + B_OUT] -= dt * power
+    U[s + B_DISSIPATED] += dt * dissipated_power
+    book = int(U[port + SIDE_BOOK])
+    if book >= 0:
+        U[s + B_ALLOWANCE] = U[book]
+
+
+@kernel
+def held_allowance(U, port):
+    """The other side's E_in in the packet this side holds (0 when the run keeps no book)."""
+    book = int(U[port + SIDE_BOOK])
+    return U[book] if book >= 0 else 0.0
+
+
+@kernel
+def squared_norm(U, a, n):
+    total = 0.0
+    for j in range(n):
+        total += U[a + j] * U[a + j]
+    return total
+
+
+def empty_book() -> list[float]:
+    """The energy book's initial entries (MODELS.md 9.1): every energy 0; no tank."""
+    return [0.0] * BOOK
+
+
+__all__ = ["BOOK", "Gravity", "Packed", "SideContext", "empty_book", "gravity_compensation", "gravity_theta",
+           "held_allowance", "keep_book", "measured_torque", "per_joint", "smallest", "squared_norm"]
 
 
 def per_joint(value, n: int) -> list[float]:

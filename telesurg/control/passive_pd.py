@@ -12,7 +12,17 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from telesurg.config import Gain, spec
-from telesurg.control.base import Gravity, Packed, SideContext, gravity_compensation, gravity_theta, per_joint, smallest
+from telesurg.control.base import (
+    Gravity,
+    Packed,
+    SideContext,
+    empty_book,
+    gravity_compensation,
+    gravity_theta,
+    keep_book,
+    per_joint,
+    smallest,
+)
 from telesurg.kernel import kernel
 from telesurg.layout import SIDE_DQ, SIDE_HELD, SIDE_LAW_P, SIDE_N, SIDE_OUT, SIDE_Q, SIDE_SCRATCH, SIDE_TAU
 
@@ -21,6 +31,7 @@ CODE = 2
 LOGS_THETA_HAT = False
 ZERO_INITIAL_MESSAGE = False
 MIN_DELAY_STEPS = 0
+ENERGY_BOOK = True  # MODELS.md 9.1: port (tau_c, q'), d = (K_dis + P_eps) |q'|^2
 
 
 @dataclass(frozen=True)
@@ -33,7 +44,8 @@ class Config:
     gravity: Gravity = spec("estimate", doc="gravity compensation g_i: theta_hat0, the true theta, or none")
 
 
-# Parameters: K_P (n), K_v (n), K_dis + P_eps (n), then theta_g
+# Parameters: dt, then K_P (n), K_v (n), K_dis + P_eps (n), then theta_g. State: the energy book.
+DT, GAINS = 0, 1
 
 
 def passivity_limit(config: Config, forward_delay: float, backward_delay: float, n: int = 1) -> list[float]:
@@ -50,8 +62,8 @@ def dissipation(config: Config, side: SideContext) -> list[float]:
 def pack(config: Config, side: SideContext) -> Packed:
     n = side.n
     damping = [d + e for d, e in zip(dissipation(config, side), per_joint(config.extra_damping, n))]
-    return Packed([*per_joint(config.stiffness, n), *per_joint(config.velocity_gain, n), *damping,
-                   *gravity_theta(config.gravity, side)], [])
+    return Packed([side.timestep, *per_joint(config.stiffness, n), *per_joint(config.velocity_gain, n), *damping,
+                   *gravity_theta(config.gravity, side)], empty_book())
 
 
 def theta_logged(side: SideContext) -> int:
@@ -72,11 +84,17 @@ def torque(U, port, xpos, xmat):
     p = int(U[port + SIDE_LAW_P])
     n, q, dq, h, tau, g = (int(U[port + SIDE_N]), int(U[port + SIDE_Q]), int(U[port + SIDE_DQ]),
                            int(U[port + SIDE_HELD]), int(U[port + SIDE_TAU]), int(U[port + SIDE_SCRATCH]))
-    gravity_compensation(U, port, xpos, xmat, U, p + 3 * n, g)
+    a = p + GAINS
+    gravity_compensation(U, port, xpos, xmat, U, a + 3 * n, g)
+    coupling = g + n
+    dissipated = 0.0
     for j in range(n):
-        kp, kv, damping = U[p + j], U[p + n + j], U[p + 2 * n + j]
+        kp, kv, damping = U[a + j], U[a + n + j], U[a + 2 * n + j]
         v = U[dq + j]
         U[tau + j] = U[g + j] - kv * (v - U[h + n + j]) - damping * v - kp * (U[q + j] - U[h + j])
+        U[coupling + j] = -kv * (v - U[h + n + j]) - damping * v - kp * (U[q + j] - U[h + j])
+        dissipated += damping * v * v
+    keep_book(U, port, U[p + DT], coupling, dq, n, dissipated)
 
 
 def margin(config: Config, network: dict, scenario) -> float | None:

@@ -14,7 +14,17 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from telesurg.config import Gain, spec
-from telesurg.control.base import Gravity, Packed, SideContext, gravity_compensation, gravity_theta, per_joint, smallest
+from telesurg.control.base import (
+    Gravity,
+    Packed,
+    SideContext,
+    empty_book,
+    gravity_compensation,
+    gravity_theta,
+    keep_book,
+    per_joint,
+    smallest,
+)
 from telesurg.kernel import kernel
 from telesurg.layout import SIDE_DQ, SIDE_HELD, SIDE_LAW_P, SIDE_N, SIDE_OUT, SIDE_Q, SIDE_SCRATCH, SIDE_TAU
 
@@ -23,6 +33,7 @@ CODE = 1
 LOGS_THETA_HAT = False
 ZERO_INITIAL_MESSAGE = False
 MIN_DELAY_STEPS = 0
+ENERGY_BOOK = True  # MODELS.md 9.1: port (tau_c, q'), d = B |q'|^2
 
 
 @dataclass(frozen=True)
@@ -32,14 +43,14 @@ class Config:
     gravity: Gravity = spec("estimate", doc="gravity compensation g_i: theta_hat0, the true theta, or none")
 
 
-# Parameters: K (n), B (n), then theta_g
-STIFFNESS = 0
+# Parameters: dt, K (n), B (n), then theta_g. State: the energy book.
+DT, STIFFNESS = 0, 1
 
 
 def pack(config: Config, side: SideContext) -> Packed:
     n = side.n
-    return Packed([*per_joint(config.stiffness, n), *per_joint(config.damping, n),
-                   *gravity_theta(config.gravity, side)], [])
+    return Packed([side.timestep, *per_joint(config.stiffness, n), *per_joint(config.damping, n),
+                   *gravity_theta(config.gravity, side)], empty_book())
 
 
 def theta_logged(side: SideContext) -> int:
@@ -60,10 +71,15 @@ def torque(U, port, xpos, xmat):
     p = int(U[port + SIDE_LAW_P])
     n, q, dq, h, tau, g = (int(U[port + SIDE_N]), int(U[port + SIDE_Q]), int(U[port + SIDE_DQ]),
                            int(U[port + SIDE_HELD]), int(U[port + SIDE_TAU]), int(U[port + SIDE_SCRATCH]))
-    gravity_compensation(U, port, xpos, xmat, U, p + 2 * n, g)
+    gravity_compensation(U, port, xpos, xmat, U, p + STIFFNESS + 2 * n, g)
+    coupling = g + n
+    dissipated = 0.0
     for j in range(n):
-        k, b = U[p + STIFFNESS + j], U[p + n + j]
-        U[tau + j] = U[g + j] + k * (U[h + j] - U[q + j]) - b * U[dq + j]
+        k, b, v = U[p + STIFFNESS + j], U[p + STIFFNESS + n + j], U[dq + j]
+        U[tau + j] = U[g + j] + k * (U[h + j] - U[q + j]) - b * v
+        U[coupling + j] = k * (U[h + j] - U[q + j]) - b * v
+        dissipated += b * v * v
+    keep_book(U, port, U[p + DT], coupling, dq, n, dissipated)
 
 
 def margin(config: Config, network: dict, scenario) -> float | None:

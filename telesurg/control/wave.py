@@ -24,7 +24,17 @@ import math
 from dataclasses import dataclass
 
 from telesurg.config import Gain, spec
-from telesurg.control.base import Gravity, Packed, SideContext, gravity_compensation, gravity_theta, per_joint
+from telesurg.control.base import (
+    BOOK,
+    Gravity,
+    Packed,
+    SideContext,
+    empty_book,
+    gravity_compensation,
+    gravity_theta,
+    keep_book,
+    per_joint,
+)
 from telesurg.kernel import kernel
 from telesurg.layout import (
     SIDE_DQ,
@@ -43,6 +53,7 @@ CODE = 3
 LOGS_THETA_HAT = False
 ZERO_INITIAL_MESSAGE = True
 MIN_DELAY_STEPS = 1
+ENERGY_BOOK = True  # MODELS.md 9.1: the wave ports (master: -tau_c,m, q_m'; slave: tau_c,s, qd_s'), d = 0
 
 
 @dataclass(frozen=True)
@@ -56,7 +67,7 @@ class Config:
 # Parameters: SIDE, DT, then per joint b, sqrt(2b), sqrt(2/b), K_p, K_d (n each, in that order), then theta_g
 SIDE, DT, JOINTS = 0, 1, 2
 B, SQRT_2B, SQRT_2_OVER_B, KP, KD = range(5)
-# State (slave): q_sd (n); the master keeps n unused entries so both sides share one layout.
+# State: the energy book, then (slave) q_sd (n); the master keeps n unused entries so both sides share one layout.
 
 
 def pack(config: Config, side: SideContext) -> Packed:
@@ -65,7 +76,7 @@ def pack(config: Config, side: SideContext) -> Packed:
     params = [0.0 if side.side == "master" else 1.0, side.timestep, *b, *[math.sqrt(2.0 * v) for v in b],
               *[math.sqrt(2.0 / v) for v in b], *per_joint(config.stiffness, n), *per_joint(config.damping, n),
               *gravity_theta(config.gravity, side)]
-    return Packed(params, list(side.master_q0))
+    return Packed(params, [*empty_book(), *side.master_q0])
 
 
 def theta_logged(side: SideContext) -> int:
@@ -88,7 +99,7 @@ def slave_coupling(U, p, s, n, q, dq, u, j):
 @kernel
 def message(U, port):
     """Master: u_m = sqrt(2b) q' - v_m. Slave: v_s = u_s - sqrt(2/b) tau_c,s. Then zeros to 2 n."""
-    p, s = int(U[port + SIDE_LAW_P]), int(U[port + SIDE_LAW_S])
+    p, s = int(U[port + SIDE_LAW_P]), int(U[port + SIDE_LAW_S]) + BOOK
     n, q, dq, h, out = (int(U[port + SIDE_N]), int(U[port + SIDE_Q]), int(U[port + SIDE_DQ]),
                         int(U[port + SIDE_HELD]), int(U[port + SIDE_OUT]))
     if U[p + SIDE] == 0.0:
@@ -104,22 +115,29 @@ def message(U, port):
 
 @kernel
 def torque(U, port, xpos, xmat):
-    p, s = int(U[port + SIDE_LAW_P]), int(U[port + SIDE_LAW_S])
+    p, s = int(U[port + SIDE_LAW_P]), int(U[port + SIDE_LAW_S]) + BOOK
     n, q, dq, h, tau, g = (int(U[port + SIDE_N]), int(U[port + SIDE_Q]), int(U[port + SIDE_DQ]),
                            int(U[port + SIDE_HELD]), int(U[port + SIDE_TAU]), int(U[port + SIDE_SCRATCH]))
     gravity_compensation(U, port, xpos, xmat, U, p + JOINTS + 5 * n, g)
+    dt = U[p + DT]
+    force, velocity = g + n, g + 2 * n  # the port's force on the arm side and the velocity it sees
     if U[p + SIDE] == 0.0:
         for j in range(n):
             b, c = gain(U, p, n, B, j), gain(U, p, n, SQRT_2B, j)
-            U[tau + j] = U[g + j] - (b * U[dq + j] - c * U[h + j])
+            coupling = b * U[dq + j] - c * U[h + j]
+            U[tau + j] = U[g + j] - coupling
+            U[force + j] = -coupling
+        keep_book(U, port, dt, force, dq, n, 0.0)
         return
-    dt = U[p + DT]
     for j in range(n):
         b, c = gain(U, p, n, B, j), gain(U, p, n, SQRT_2B, j)
         u = U[h + j]
         coupling = slave_coupling(U, p, s, n, U[q + j], U[dq + j], u, j)
         U[tau + j] = U[g + j] + coupling
-        U[s + j] = U[s + j] + dt * ((c * u - coupling) / b)
+        U[force + j] = coupling
+        U[velocity + j] = (c * u - coupling) / b
+        U[s + j] = U[s + j] + dt * U[velocity + j]
+    keep_book(U, port, dt, force, velocity, n, 0.0)
 
 
 def margin(config: Config, network: dict, scenario) -> float | None:

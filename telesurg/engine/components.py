@@ -69,14 +69,45 @@ class Packs:
     arms: tuple[ArmBinding, ArmBinding]
     theta: tuple[int, int]  # parameters each side's law logs
     task: bool = False  # a task-space law (MODELS.md 8)
+    law_message: int | None = None  # the law's own message width (None: 2 n)
+    book: bool = False  # the law keeps the energy book (MODELS.md 9.1)
+    #: What the law logs beyond the common row: (field, width, side, state entry, description)
+    law_fields: tuple[tuple[str, int, int, int, str], ...] = ()
+    summary_state: tuple[int, ...] = ()  # the slave state entries summary.json reports (the law's SUMMARY_STATE)
 
     @property
     def payload(self) -> int:
-        return L.payload_width(self.arms[0].n, self.arms[0].dim, self.task)
+        return L.payload_width(self.arms[0].n, self.arms[0].dim, self.task, self.law_message, self.book)
 
     @property
     def message(self) -> int:
-        return L.message_width(self.arms[0].n, self.task)
+        return L.message_width(self.arms[0].n, self.task, self.law_message)
+
+
+BOOK_DOCS = {
+    "energy.master_in": "E_in at the master's port: energy the master side put in, J",
+    "energy.master_out": "E_out at the master's port: energy the port gave the master side, J",
+    "energy.slave_in": "E_in at the slave's port, J",
+    "energy.slave_out": "E_out at the slave's port, J",
+    "energy.master_dissipated": "what the law's damping or passivity controller removed at the master, J",
+    "energy.slave_dissipated": "what it removed at the slave, J",
+    "tank.master": "H_m, the master's energy tank, J",
+    "tank.slave": "H_s, the slave's energy tank, J",
+}
+
+
+def law_fields(law, n: int, dim: int) -> tuple[tuple[str, int, int, int, str], ...]:
+    """A built-in law's logged fields (MODELS.md 9.1): its energy book, its tank, then its own."""
+    if law is None:
+        return ()
+    fields = []
+    if getattr(law, "ENERGY_BOOK", False):
+        fields += [(name, 1, side, entry, BOOK_DOCS[name]) for name, side, entry in L.BOOK_ROW_FIELDS]
+    if getattr(law, "TANK", False):
+        fields += [(name, 1, side, entry, BOOK_DOCS[name]) for name, side, entry in L.TANK_ROW_FIELDS]
+    if hasattr(law, "log_fields"):
+        fields += list(law.log_fields(n, dim))
+    return tuple(fields)
 
 
 def pack_tissue(scenario, planar: bool | None = None) -> Packed:
@@ -131,7 +162,9 @@ def pack(scenario, theta_counts: tuple[int, int] | None = None) -> Packs:
     builtin_channel = scenario.channel.model == "packets"
     minimum = law.MIN_DELAY_STEPS if law is not None else 0
     task = law_name in TASK_LAWS
-    width = L.payload_width(arms[0].n, arms[0].dim, task)
+    own_width = law.message_width(arms[0].n, arms[0].dim) if hasattr(law, "message_width") else None
+    book = bool(getattr(law, "ENERGY_BOOK", False))
+    width = L.payload_width(arms[0].n, arms[0].dim, task, own_width, book)
     t = scenario.tissue
     chosen_motion = motion.MOTIONS[t.motion]
     op = None
@@ -156,6 +189,10 @@ def pack(scenario, theta_counts: tuple[int, int] | None = None) -> Packs:
         arms=arms,
         theta=tuple(theta_counts),
         task=task,
+        law_message=own_width,
+        book=book,
+        law_fields=law_fields(law, arms[0].n, arms[1].dim),
+        summary_state=tuple(getattr(law, "SUMMARY_STATE", ())),
     )
 
 
@@ -226,7 +263,7 @@ def lay_out(scenario, packs: Packs, row_capacity: int, event_capacity: int, quan
     dims = (packs.arms[0].dim, packs.arms[1].dim)
     nq = n_m + n_s + 1  # both arms' hinges and slides, then the tissue's slide (models/scene.xml)
     row = L.row_layout((n_m, n_s), dims, packs.theta, (not packs.arms[0].planar, not packs.arms[1].planar), nq,
-                       packs.task)
+                       packs.task, tuple((name, width) for name, width, *_ in packs.law_fields))
     mem = Memory(L.HEADER)
     at: dict[str, int] = {}
     at["side_master"] = mem.reserve(L.SIDE_FIELDS)
@@ -256,6 +293,7 @@ def lay_out(scenario, packs: Packs, row_capacity: int, event_capacity: int, quan
     at["p_operator"] = mem.block(op.params)
     p_forward[channel.DRAWS] = float(mem.block(forward.draws))
     p_backward[channel.DRAWS] = float(mem.block(backward.draws))
+    at["log_map"] = mem.reserve(3 * len(packs.law_fields))
     state = mem.size
     at["s_master"] = mem.block(master.state)
     at["s_slave"] = mem.block(slave.state)
@@ -265,6 +303,7 @@ def lay_out(scenario, packs: Packs, row_capacity: int, event_capacity: int, quan
     at["s_operator"] = mem.block(op.state)
     at["accumulators"] = mem.block(packs.accumulators)
     at["task_accumulators"] = mem.reserve(task_space.ACCUMULATORS if packs.task else 0)
+    at["passivity_accumulators"] = mem.block(initial_passivity())
     at["row"] = mem.reserve(row.width)
     for i, side in enumerate(SIDES):
         arm = packs.arms[i]
@@ -284,6 +323,7 @@ def lay_out(scenario, packs: Packs, row_capacity: int, event_capacity: int, quan
     sim = scenario.simulation
     r = at["row"]
     o = row.offsets
+    book_at = packs.message + n_m + dims[0]  # the sender's E_in in a payload (MODELS.md 9.1)
     header = {
         L.H_MAGIC: L.MAGIC, L.H_SIZE: h.size, L.H_CALLS_PER_STEP: 4.0 if sim.integrator == "rk4" else 1.0,
         L.H_LAST_STEP: scenario.steps, L.H_DT: sim.timestep, L.H_LOG_EVERY: scenario.log_every,
@@ -307,7 +347,13 @@ def lay_out(scenario, packs: Packs, row_capacity: int, event_capacity: int, quan
         L.H_TASK: float(packs.task), L.H_MESSAGE: packs.message,
         L.H_ZERO: task_space.ZERO_WAVE if packs.task else 2 * n_m,
         L.H_R_TASK: r + o["task.target"] if packs.task else -1.0, L.H_TASK_ACC: at["task_accumulators"],
+        L.H_BOOK: book_at if packs.book else -1.0, L.H_LOG_MAP: at["log_map"],
+        L.H_LOG_COUNT: len(packs.law_fields), L.H_PASSIVITY_ACC: at["passivity_accumulators"],
     }
+    log_map = []
+    for name, width, side, entry, _ in packs.law_fields:
+        log_map += [r + o[name], at[f"s_{SIDES[side]}"] + entry, width]
+    h[at["log_map"]:at["log_map"] + len(log_map)] = log_map
     for index, value in header.items():
         h[index] = float(value)
     for i, side in enumerate(SIDES):
@@ -325,10 +371,19 @@ def lay_out(scenario, packs: Packs, row_capacity: int, event_capacity: int, quan
             L.SIDE_FORCE: at[f"force_{side}"], L.SIDE_OUT: at[f"out_{side}"], L.SIDE_HELD: held,
             L.SIDE_SCRATCH: at[f"scratch_{side}"], L.SIDE_USER: float(user_law),
             L.SIDE_TASK: at[f"task_{side}"] if packs.task else -1.0,
+            L.SIDE_MEASURED: r + o["operator_force" if side == "master" else "tissue_force"],
+            L.SIDE_BOOK: held + book_at if packs.book else -1.0,
         }
         for index, value in port.items():
             h[s + index] = float(value)
     return Buffer(h, at, row)
+
+
+def initial_passivity() -> list[float]:
+    """The passivity accumulators (telesurg.layout P_*): no violation yet (-inf), no transparency sample."""
+    block = [0.0] * L.PASSIVITY_ACCUMULATORS
+    block[L.P_VIOLATION_M] = block[L.P_VIOLATION_S] = -np.inf
+    return block
 
 
 def _user_channel_params(width: int) -> list[float]:

@@ -34,7 +34,12 @@ class StateEncoder:
         o = row.offsets
         self._scalars = [(name, o[name]) for name in ("forward_age", "backward_age", "active_force")]
         self._penetration, self._contact = o["penetration"], o["in_contact"]
-        self._task = [(name[5:], row.widths[name] == 1, f(name)) for name in row.offsets if name.startswith("task.")]
+        # the grouped blocks after the common fields: "task.*" (MODELS.md 8), the law's "energy.*", "tank.*", ...
+        self._groups: dict[str, list] = {}
+        for name in row.offsets:
+            group, dot, key = name.partition(".")
+            if dot and group not in ("master", "slave"):
+                self._groups.setdefault(group, []).append((key, row.widths[name] == 1, f(name)))
 
     def message(self, r: list[float]) -> dict[str, Any]:
         msg: dict[str, Any] = {"t": r[R_T]}
@@ -53,8 +58,8 @@ class StateEncoder:
         if self.unilateral:
             msg["penetration"] = r[self._penetration]
             msg["in_contact"] = r[self._contact]
-        if self._task:
-            msg["task"] = {name: r[at.start] if scalar else r[at] for name, scalar, at in self._task}
+        for group, fields in self._groups.items():
+            msg[group] = {name: r[at.start] if scalar else r[at] for name, scalar, at in fields}
         return msg
 
     def state(self, r: list[float]) -> bytes:

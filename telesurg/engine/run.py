@@ -79,14 +79,22 @@ class BufferRun:
 
     def accumulators(self) -> np.ndarray:
         """summary.json's numbers (telesurg.metrics); a task-space run's (telesurg.control.task) after
-        them, then the master's clutch presses."""
-        base = self._block("accumulators", len(self.packs.accumulators))
-        if not self.packs.task:
-            return base
-        from telesurg.control import task
+        them, then the master's clutch presses; last, the passivity accumulators (telesurg.layout P_*)
+        and both sides' energy books (MODELS.md 9.1; zeros for a law without one)."""
+        parts = [self._block("accumulators", len(self.packs.accumulators))]
+        if self.packs.task:
+            from telesurg.control import task
 
-        presses = self.U[self.blocks["s_master"] + task.S_PRESSES]
-        return np.concatenate([base, self._block("task_accumulators", task.ACCUMULATORS), [presses]])
+            presses = self.U[self.blocks["s_master"] + task.S_PRESSES]
+            parts += [self._block("task_accumulators", task.ACCUMULATORS), [presses]]
+        parts.append(self._block("passivity_accumulators", L.PASSIVITY_ACCUMULATORS))
+        for side in ("s_master", "s_slave"):
+            parts.append(self._block(side, L.BOOK) if self.packs.book else np.zeros(L.BOOK))
+        entries = self.packs.summary_state
+        if entries:
+            state = self.blocks["s_slave"]
+            parts.append(np.array([self.U[state + e] for e in entries], dtype=float))
+        return np.concatenate(parts)
 
     def channel_states(self) -> tuple[np.ndarray, np.ndarray] | None:
         if self.packs.forward is None:

@@ -42,9 +42,13 @@ from telesurg.engine.hooks import (
 )
 from telesurg.kernel import kernel
 from telesurg.layout import (
+    B_ALLOWANCE,
+    B_IN,
+    B_OUT,
     DIVERGED,
     EVENT_WIDTH,
     H_ACCUMULATORS,
+    H_BOOK,
     H_CALLS,
     H_CALLS_PER_STEP,
     H_CT,
@@ -56,7 +60,9 @@ from telesurg.layout import (
     H_FINAL,
     H_IMAGE,
     H_LAST_STEP,
+    H_LOG_COUNT,
     H_LOG_EVERY,
+    H_LOG_MAP,
     H_MASTER,
     H_MESSAGE,
     H_MOTION,
@@ -66,6 +72,7 @@ from telesurg.layout import (
     H_P_MOTION,
     H_P_OPERATOR,
     H_P_TISSUE,
+    H_PASSIVITY_ACC,
     H_PAYLOAD,
     H_R_ACTIVE,
     H_R_AGE_B,
@@ -108,6 +115,10 @@ from telesurg.layout import (
     H_WAVE,
     H_XFRC_T,
     H_ZERO,
+    P_FORCE_SQ,
+    P_TRANSPARENCY_N,
+    P_TRANSPARENCY_SQ,
+    P_VIOLATION_M,
     R_STEP,
     R_T,
     REASON_NONFINITE,
@@ -126,6 +137,7 @@ from telesurg.layout import (
     SIDE_Q,
     SIDE_QUAT,
     SIDE_ROLE,
+    SIDE_SCRATCH,
     SIDE_TASK,
     SIDE_TAU,
     SIDE_THETA,
@@ -269,6 +281,10 @@ def sample_step(U, k, qpos, qvel, ctrl, xfrc, xpos, xquat, xmat, xaxis, xanchor,
         U[out_m + message + j] = U[q_m + j]
     for i in range(dim_m):
         U[out_m + message + n_m + i] = U[tip_m + i]
+    book = int(U[H_BOOK])
+    if book >= 0:  # each packet carries its sender's E_in through step k - 1 (MODELS.md 9.1)
+        U[out_m + book] = U[int(U[master + SIDE_LAW_S]) + B_IN]
+        U[out_s + book] = U[int(U[slave + SIDE_LAW_S]) + B_IN]
     width = int(U[H_PAYLOAD])
     if k == 0:
         zero = U[H_WAVE] != 0.0
@@ -320,6 +336,13 @@ def sample_step(U, k, qpos, qvel, ctrl, xfrc, xpos, xquat, xmat, xaxis, xanchor,
             xfrc[ft + i] = U[fe + i]
 
     # 6. events and accounting
+    passivity = int(U[H_PASSIVITY_ACC])
+    if book >= 0:  # each side's E_out(k) - A(k), the largest so far
+        for i, side in enumerate((master, slave)):
+            law_state = int(U[side + SIDE_LAW_S])
+            excess = U[law_state + B_OUT] - U[law_state + B_ALLOWANCE]
+            if excess > U[passivity + P_VIOLATION_M + i]:
+                U[passivity + P_VIOLATION_M + i] = excess
     in_contact = U[st + contact.IN_CONTACT]
     if U[H_UNILATERAL] != 0.0 and in_contact != was_in_contact:
         push_event(U, t, in_contact)
@@ -352,6 +375,17 @@ def sample_step(U, k, qpos, qvel, ctrl, xfrc, xpos, xquat, xmat, xaxis, xanchor,
                                       U, int(U[master + SIDE_THETA]), int(U[slave + SIDE_THETA]))
             if task_space:
                 task.accumulate(U, int(U[H_TASK_ACC]), sync, 3)
+            elif n_m == n_s and (U[H_UNILATERAL] == 0.0 or in_contact != 0.0):
+                # transparency (MODELS.md 9.4): tau_h = J_m^T F_h against tau_e = J_s^T F_e, in contact
+                th, te = int(U[master + SIDE_SCRATCH]), int(U[slave + SIDE_SCRATCH])
+                arm.jacobian_transpose(U, int(U[master + SIDE_ARM]), U, int(U[master + SIDE_WORK]), U, q_m,
+                                       tip_m, U, fh, th)
+                arm.jacobian_transpose(U, int(U[slave + SIDE_ARM]), U, int(U[slave + SIDE_WORK]), U, q_s,
+                                       tip, U, fe, te)
+                for j in range(n_s):
+                    U[passivity + P_TRANSPARENCY_SQ] += (U[th + j] - U[te + j]) * (U[th + j] - U[te + j])
+                    U[passivity + P_FORCE_SQ] += U[te + j] * U[te + j]
+                U[passivity + P_TRANSPARENCY_N] += 1.0
         n = int(U[H_ROW_COUNT])
         if n < int(U[H_ROW_CAP]):
             U[row + R_STEP] = float(k)
@@ -372,6 +406,11 @@ def sample_step(U, k, qpos, qvel, ctrl, xfrc, xpos, xquat, xmat, xaxis, xanchor,
             at = int(U[H_R_TISSUE_QUAT])
             for i in range(4):
                 U[at + i] = xquat[4 * tb + i]
+            log_map = int(U[H_LOG_MAP])
+            for i in range(int(U[H_LOG_COUNT])):  # the law's own fields: its energy book, its estimates
+                dst, src = int(U[log_map + 3 * i]), int(U[log_map + 3 * i + 1])
+                for j in range(int(U[log_map + 3 * i + 2])):
+                    U[dst + j] = U[src + j]
             for side in (master, slave):
                 quat = int(U[side + SIDE_QUAT])
                 if quat >= 0:

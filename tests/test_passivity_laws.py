@@ -1,0 +1,275 @@
+"""The laws of MODELS.md section 9 and the energy books, re-derived step by step from logged runs.
+
+Each law is written again here in numpy, the way MODELS.md 9 states it, from the logged q, q', the forces
+F_h and F_e, and the sample each side holds (tests/spec_model.py's independent packet process); the
+expected torques, energies, tanks and estimates are compared with the log at every step.
+
+Tolerances: torques are recomputed from exactly logged floats in a different order of operations, so
+they agree to rounding: 1e-10 N m on torques of at most a few hundred N m (as tests/test_laws.py). The
+energies are running sums of ~300 products dt f . v, each rounded at 1e-16 relative: 1e-11 J on books of
+O(1) J leaves room while a step taken at the wrong sample (a change of dt f . v ~ 1e-4 J) is caught.
+"""
+
+import math
+
+import numpy as np
+import pytest
+from spec_model import base_args, direction, gravity, gravity_theta, run_and_read, tip_and_velocity
+
+from telesurg.scenario import ScenarioError, load_scenario
+
+ATOL = 1e-10
+EATOL = 1e-11
+
+ARMS = ["master.m1=1.7", "master.m2=3.1", "master.q0=[0.3, 0.2]", "slave.m1=2.9", "slave.m2=1.3",
+        "slave.q0=[-0.2, 0.5]", "slave.dq0=[0.4, -0.3]", "operator.intent_omega=20"]
+CONSTANT = ["channel.forward_delay=0.03", "channel.backward_delay=0.07"]
+RANDOM = ["channel.forward_delay=0.02", "channel.backward_delay=0.04", 'channel.jitter="normal"',
+          "channel.jitter_scale=0.006", 'channel.loss="gilbert_elliott"', "channel.ge_good_to_bad=0.05",
+          "channel.ge_bad_to_good=0.3", "channel.send_period=0.002", "channel.delay_amplitude=0.005",
+          "channel.delay_frequency=3", "channel.seed=11"]
+ZERO = ["channel.forward_delay=0.0", "channel.backward_delay=0.0"]
+SIDES = ("master", "slave")
+
+
+def logged(tmp_path, law, *overrides, channel=CONSTANT, duration=0.3):
+    s = load_scenario(None, [*base_args(duration), f'controller.law="{law}"', *ARMS, *channel, *overrides])
+    log, summary = run_and_read(s, tmp_path, scene=False)
+    assert summary["status"] == "ok"
+    assert log.t.size == s.steps + 1
+    return s, log, summary
+
+
+def jacobian(q, l1, l2):
+    """planar2's tip Jacobian d(x, y)/dq, written from its forward kinematics."""
+    s1, c1, s12, c12 = math.sin(q[0]), math.cos(q[0]), math.sin(q[0] + q[1]), math.cos(q[0] + q[1])
+    return np.array([[-l1 * s1 - l2 * s12, -l2 * s12], [l1 * c1 + l2 * c12, l2 * c12]])
+
+
+class Book:
+    """MODELS.md 9.1's observer for one side: P = -f . v into E_in or E_out, d into D."""
+
+    def __init__(self):
+        self.inn = self.out = self.dissipated = 0.0
+
+    def add(self, f, v, dt, d=0.0):
+        power = -float(np.dot(f, v))
+        if power > 0:
+            self.inn += dt * power
+        else:
+            self.out -= dt * power
+        self.dissipated += dt * d
+
+
+def check_books(log, books_at):
+    """The logged energy fields against the re-derived books at every step."""
+    for k, books in books_at:
+        for side in SIDES:
+            b = books[side]
+            assert log[f"energy.{side}_in"][k] == pytest.approx(b[0], abs=EATOL)
+            assert log[f"energy.{side}_out"][k] == pytest.approx(b[1], abs=EATOL)
+            assert log[f"energy.{side}_dissipated"][k] == pytest.approx(b[2], abs=EATOL)
+
+
+def setting(s, log, mode, law_gravity=True):
+    dt = s.simulation.timestep
+    forward, backward = direction(s, "forward"), direction(s, "backward")
+    g = {side: gravity(log[f"{side}.q"], gravity_theta(mode, s, side), getattr(s, side).l1, s.simulation.gravity)
+         for side in SIDES}
+    jac = {side: [jacobian(q, getattr(s, side).l1, getattr(s, side).l2) for q in log[f"{side}.q"]] for side in SIDES}
+    measured = {"master": np.array([j.T @ f for j, f in zip(jac["master"], log["operator_force"])]),
+                "slave": np.array([j.T @ f for j, f in zip(jac["slave"], log["tissue_force"])])}
+    return dt, forward.source(), backward.source(), g, measured
+
+
+# -- tdpa ----------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("base,channel,threshold", [("pp", CONSTANT, 0.0), ("pf", CONSTANT, 0.0),
+                                                    ("pp", RANDOM, 0.0), ("pf", RANDOM, 0.3), ("pp", ZERO, 0.0)],
+                         ids=["pp", "pf", "pp-random", "pf-random-threshold", "pp-no-delay"])
+def test_tdpa_observers_and_controllers(tmp_path, base, channel, threshold):
+    """MODELS.md 9.2 step by step: the slave's spring on q_d(k), the admittance PC on v = (q_m,held -
+    q_d) / dt, the master's impedance PC with beta = -W / (dt |q_m'|^2), each packet carrying E_in(k-1)."""
+    k_, b_ = 80.0, 3.0  # light damping, so that the PCs act
+    s, log, summary = logged(tmp_path, "tdpa", f'controller.tdpa.base="{base}"', f"controller.tdpa.stiffness={k_}",
+                             f"controller.tdpa.damping={b_}", f"controller.tdpa.velocity_threshold={threshold}",
+                             'controller.tdpa.gravity="true"', "operator.intent_amplitude=20", channel=channel)
+    dt, fsrc, bsrc, g, measured = setting(s, log, "true")
+    qm, dqm, qs, dqs = log["master.q"], log["master.dq"], log["slave.q"], log["slave.dq"]
+    n = log.t.size
+    books = {side: Book() for side in SIDES}
+    sent_in = {side: np.zeros(n) for side in SIDES}  # E_in(k-1) in packet k
+    f_s = np.zeros((n, 2))
+    q_d = qm[0].copy()
+    acted = {"master": 0, "slave": 0}
+    worst = {"master": -np.inf, "slave": -np.inf}
+    history = []
+    for k in range(n):
+        for side in SIDES:
+            sent_in[side][k] = books[side].inn
+        f_s[k] = measured["slave"][k] if base == "pf" else k_ * (q_d - qs[k])
+        # the slave
+        np.testing.assert_allclose(log["slave.tau"][k], g["slave"][k] + k_ * (q_d - qs[k]) - b_ * dqs[k], atol=ATOL,
+                                   rtol=0)
+        allowance = sent_in["master"][fsrc[k]]
+        v = (qm[fsrc[k]] - q_d) / dt
+        f = f_s[k]
+        prime = -f @ v
+        w = allowance - (books["slave"].out + dt * max(-prime, 0.0))
+        d = 0.0
+        if prime < 0 and w < 0:
+            v = v + w / (dt * (f @ f)) * f
+            d = -w / dt
+            acted["slave"] += 1
+        books["slave"].add(f, v, dt, d)
+        worst["slave"] = max(worst["slave"], books["slave"].out - allowance)
+        q_d = q_d + dt * v
+        # the master
+        allowance = sent_in["slave"][bsrc[k]]
+        fb = f_s[bsrc[k]]
+        prime = fb @ dqm[k]
+        w = allowance - (books["master"].out + dt * max(-prime, 0.0))
+        speed = float(np.linalg.norm(dqm[k]))
+        beta = -w / (dt * speed ** 2) if prime < 0 and w < 0 and speed > threshold else 0.0
+        acted["master"] += beta > 0
+        force = -fb - beta * dqm[k]
+        np.testing.assert_allclose(log["master.tau"][k], g["master"][k] + force - b_ * dqm[k], atol=ATOL, rtol=0)
+        books["master"].add(force, dqm[k], dt, beta * speed ** 2)
+        worst["master"] = max(worst["master"], books["master"].out - allowance)
+        history.append((k, {side: (b.inn, b.out, b.dissipated) for side, b in books.items()}))
+    check_books(log, history)
+    assert acted["master"] > 0 and acted["slave"] > 0  # both controllers were exercised
+    for side in SIDES:
+        assert summary["passivity"]["violation"][side] == pytest.approx(worst[side], abs=EATOL)
+        if threshold == 0.0:
+            assert summary["passivity"]["violation"][side] <= 1e-12  # E_out(k) <= A(k), to rounding
+
+
+# -- energy_tank ---------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("base,channel,start", [("pd", CONSTANT, "apart"), ("pf", CONSTANT, "together"),
+                                                ("pd", RANDOM, "together"), ("pf", ZERO, "apart"),
+                                                ("pd", RANDOM, "apart")])
+def test_energy_tank_layers(tmp_path, base, channel, start):
+    """MODELS.md 9.3 in order: send rho max(H - H_max, 0), credit the held cumulative S, scale tau_d so H
+    stays at H_min; the tank's violation is max (H_min - H). Arms that start apart drain the tanks (the
+    scaling acts); arms that start together fill them from the hand's work (energy is sent)."""
+    k_, b_, h0, hmin, hmax, rho = 90.0, 15.0, 0.002, 0.001, 0.004, 0.2
+    together = ["slave.q0=[0.3, 0.2]", "slave.dq0=[0, 0]"] if start == "together" else []
+    s, log, summary = logged(tmp_path, "energy_tank", f'controller.energy_tank.base="{base}"',
+                             f"controller.energy_tank.stiffness={k_}", f"controller.energy_tank.damping={b_}",
+                             f"controller.energy_tank.tank_initial={h0}", f"controller.energy_tank.tank_min={hmin}",
+                             f"controller.energy_tank.tank_max={hmax}", f"controller.energy_tank.transfer={rho}",
+                             'controller.energy_tank.gravity="true"', "operator.intent_amplitude=20",
+                             *together, channel=channel)
+    dt, fsrc, bsrc, g, measured = setting(s, log, "true")
+    n = log.t.size
+    tank = {side: h0 for side in SIDES}
+    sent = {side: 0.0 for side in SIDES}
+    credited = {side: 0.0 for side in SIDES}
+    packet_sent = {side: np.zeros(n) for side in SIDES}  # S(k-1) + e(k) in packet k
+    signal = {side: np.zeros((n, 2)) for side in SIDES}
+    books = {side: Book() for side in SIDES}
+    scaled = 0
+    history = []
+    for k in range(n):
+        for side in SIDES:
+            e = rho * max(tank[side] - hmax, 0.0)
+            packet_sent[side][k] = sent[side] + e
+            signal[side][k] = measured["slave"][k] if (base == "pf" and side == "slave") else log[f"{side}.q"][k]
+        for side, other, src in (("master", "slave", bsrc), ("slave", "master", fsrc)):
+            q, dq = log[f"{side}.q"][k], log[f"{side}.dq"][k]
+            e = rho * max(tank[side] - hmax, 0.0)
+            tank[side] -= e
+            sent[side] += e
+            held = packet_sent[other][src[k]]
+            tank[side] += held - credited[side]
+            credited[side] = held
+            if base == "pf" and side == "master":
+                desired = -signal["slave"][src[k]] - b_ * dq
+            else:
+                desired = k_ * (signal[other][src[k]] - q) - b_ * dq
+            payment = dt * (desired @ dq)
+            scale = 1.0
+            if payment > 0 and tank[side] - payment < hmin:
+                scale = max((tank[side] - hmin) / payment, 0.0)
+                scaled += 1
+            torque = scale * desired
+            np.testing.assert_allclose(log[f"{side}.tau"][k], g[side][k] + torque, atol=ATOL, rtol=0)
+            tank[side] -= dt * (torque @ dq)
+            books[side].add(torque, dq, dt, scale * b_ * (dq @ dq))
+            assert log[f"tank.{side}"][k] == pytest.approx(tank[side], abs=EATOL)
+            assert tank[side] >= hmin - 1e-12
+        history.append((k, {side: (b.inn, b.out, b.dissipated) for side, b in books.items()}))
+    check_books(log, history)
+    if start == "apart":
+        assert scaled > 0  # the passivity layer acted
+    else:
+        assert sent["master"] > 0 and sent["slave"] > 0  # energy went both ways
+    for side in SIDES:
+        lowest = min(h0, log[f"tank.{side}"].min())
+        assert summary["passivity"]["violation"][side] == pytest.approx(hmin - lowest, abs=EATOL)
+        assert summary["passivity"]["violation"][side] <= 1e-12
+
+
+def test_energy_tank_levels_must_be_ordered():
+    with pytest.raises(ScenarioError, match="tank_min < tank_initial <= tank_max"):
+        load_scenario(None, ['controller.law="energy_tank"', "controller.energy_tank.tank_initial=2.0"])
+
+
+# -- four_channel --------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("case", ["transparent-damper", "transparent-rigid", "explicit"])
+@pytest.mark.parametrize("channel", [CONSTANT, RANDOM, ZERO], ids=["constant", "random", "zero"])
+def test_four_channel_torques(tmp_path, case, channel):
+    """MODELS.md 9.4: tau_c,m = -C_m(q_m) - C_4(q_s,held) + C_6 tau_h - C_2 tau_e,held, tau_c,s = -C_s(q_s) +
+    C_1(q_m,held) + C_3 tau_h,held - C_5 tau_e, each C a PD; transparent = true derives C_1..C_4."""
+    cmv, cmp_, csv, csp, c5, c6, b = 15.0, 90.0, 12.0, 70.0, -0.3, 0.4, 0.7
+    keys = [f"controller.four_channel.cm_velocity={cmv}", f"controller.four_channel.cm_position={cmp_}",
+            f"controller.four_channel.cs_velocity={csv}", f"controller.four_channel.cs_position={csp}",
+            f"controller.four_channel.c5={c5}", f"controller.four_channel.c6={c6}",
+            'controller.four_channel.gravity="true"', f"controller.four_channel.nominal_damping={b}"]
+    alpha = 0.0
+    if case == "explicit":
+        c1, c4, c2, c3 = (5.0, 40.0), (-6.0, -30.0), 0.6, 0.8
+        keys += ["controller.four_channel.transparent=false", f"controller.four_channel.c1_velocity={c1[0]}",
+                 f"controller.four_channel.c1_position={c1[1]}", f"controller.four_channel.c4_velocity={c4[0]}",
+                 f"controller.four_channel.c4_position={c4[1]}", f"controller.four_channel.c2={c2}",
+                 f"controller.four_channel.c3={c3}"]
+    else:
+        c1, c4, c2, c3 = (b + csv, csp), (-(b + cmv), -cmp_), 1 + c6, 1 + c5
+        alpha = 0.0 if case == "transparent-damper" else 0.4
+        keys += [f'controller.four_channel.nominal="{"damper" if alpha == 0 else "rigid_body"}"',
+                 f"controller.four_channel.inertia={alpha if alpha else 0.5}"]
+    s, log, summary = logged(tmp_path, "four_channel", *keys, channel=channel)
+    dt, fsrc, bsrc, g, measured = setting(s, log, "true")
+    from telesurg.dynamics import coriolis_matrix, mass_matrix, theta_from_masses
+
+    theta = {side: theta_from_masses(getattr(s, side).m1, getattr(s, side).m2, getattr(s, side).l1,
+                                     getattr(s, side).l2) for side in SIDES}
+    dq = {side: log[f"{side}.dq"] for side in SIDES}
+    accel = {side: np.vstack([np.zeros((1, 2)), np.diff(dq[side], axis=0) / dt]) for side in SIDES}
+    books = {side: Book() for side in SIDES}
+    history = []
+    for k in range(log.t.size):
+        for side, other, src in (("master", "slave", bsrc), ("slave", "master", fsrc)):
+            q, v, j = log[f"{side}.q"][k], dq[side][k], src[k]
+            own = (cmv, cmp_) if side == "master" else (csv, csp)
+            if side == "master":
+                coupling = (-(own[0] * v + own[1] * q) - (c4[0] * dq[other][j] + c4[1] * log[f"{other}.q"][j])
+                            + c6 * measured["master"][k] - c2 * measured["slave"][j])
+            else:
+                coupling = (-(own[0] * v + own[1] * q) + (c1[0] * dq[other][j] + c1[1] * log[f"{other}.q"][j])
+                            + c3 * measured["master"][j] - c5 * measured["slave"][k])
+            if alpha:
+                coupling = coupling + (mass_matrix(q, theta[side]) @ (alpha * accel[other][j])
+                                       + coriolis_matrix(q, v, theta[side]) @ dq[other][j])
+            np.testing.assert_allclose(log[f"{side}.tau"][k], g[side][k] + coupling, atol=1e-9, rtol=0)
+            books[side].add(coupling, v, dt, own[0] * (v @ v))
+        history.append((k, {side: (b_.inn, b_.out, b_.dissipated) for side, b_ in books.items()}))
+    check_books(log, history)
+
+
+def test_four_channel_refuses_a_channel_that_transparent_derives():
+    with pytest.raises(ScenarioError, match="transparent = true derives"):
+        load_scenario(None, ['controller.law="four_channel"', "controller.four_channel.c2=0.5"])
