@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 from spec_model import base_args, direction, gravity, gravity_theta, run_and_read, tip_and_velocity
 
+from telesurg.library import resolve
 from telesurg.scenario import ScenarioError, load_scenario
 
 ATOL = 1e-10
@@ -273,3 +274,190 @@ def test_four_channel_torques(tmp_path, case, channel):
 def test_four_channel_refuses_a_channel_that_transparent_derives():
     with pytest.raises(ScenarioError, match="transparent = true derives"):
         load_scenario(None, ['controller.law="four_channel"', "controller.four_channel.c2=0.5"])
+
+
+# -- mmt -----------------------------------------------------------------------------------------
+
+ELASTIC_PRESS = ['tissue.model="elastic"', 'tissue.contact="unilateral"', "tissue.surface_amplitude=0",
+                 "tissue.active_amplitude=0", "slave.q0=[0.3, 0.2]", "slave.dq0=[0, 0]",
+                 "operator.intent_direction=[0, -1]", "operator.intent_amplitude=3", "operator.intent_omega=1.0",
+                 'controller.mmt.gravity="true"']
+
+
+@pytest.mark.parametrize("channel", [CONSTANT, RANDOM], ids=["constant", "random"])
+def test_mmt_estimator_and_rendering(tmp_path, channel):
+    """MODELS.md 9.5 step by step: the slave's P+d on the held q_m; in contact, the normal from the summed
+    -F_e and one RLS step on f = k (z_0 - z) - b z'; the master renders the held model at its own tip."""
+    k_, b_, lam, p0, fc, least = 300.0, 30.0, 0.995, 1e3, 0.05, 5
+    s, log, summary = logged(tmp_path, "mmt", *ELASTIC_PRESS, f"controller.mmt.stiffness={k_}",
+                             f"controller.mmt.damping={b_}", f"controller.mmt.forgetting={lam}",
+                             f"controller.mmt.covariance={p0}", f"controller.mmt.contact_force={fc}",
+                             f"controller.mmt.min_samples={least}", "operator.intent_amplitude=8",
+                             channel=channel, duration=1.0)
+    dt, fsrc, bsrc, g, _ = setting(s, log, "true")
+    qm, dqm, qs, dqs = log["master.q"], log["master.dq"], log["slave.q"], log["slave.dq"]
+    tip = {side: tip_and_velocity(log[f"{side}.q"], log[f"{side}.dq"], getattr(s, side).l1, getattr(s, side).l2)
+           for side in SIDES}
+    fe = log["tissue_force"]
+    theta, cov, total, samples = np.zeros(3), p0 * np.eye(3), np.zeros(2), 0
+    model = []  # the slave's message at each step: (valid, k, b, z_0, n)
+    books = {side: Book() for side in SIDES}
+    rest, normal = 0.0, np.zeros(2)
+    history = []
+    for k in range(log.t.size):
+        model.append((samples >= least and theta[0] > 0, theta[0], theta[1], rest, normal.copy()))
+        # the slave
+        coupling = k_ * (qm[fsrc[k]] - qs[k]) - b_ * dqs[k]
+        np.testing.assert_allclose(log["slave.tau"][k], g["slave"][k] + coupling, atol=ATOL, rtol=0)
+        books["slave"].add(coupling, dqs[k], dt, b_ * (dqs[k] @ dqs[k]))
+        if np.linalg.norm(fe[k]) > fc:
+            total = total - fe[k]
+            normal = total / np.linalg.norm(total)
+            z, rate, f = tip["slave"][0][k] @ normal, tip["slave"][1][k] @ normal, -fe[k] @ normal
+            phi = np.array([-z, -rate, 1.0])
+            gain = cov @ phi / (lam + phi @ cov @ phi)
+            theta = theta + gain * (f - phi @ theta)
+            cov = (cov - np.outer(gain, phi @ cov)) / lam
+            samples += 1
+            rest = theta[2] / theta[0]
+        for name, value in (("stiffness", theta[0]), ("damping", theta[1]), ("rest", rest), ("samples", samples)):
+            assert log[f"mmt.{name}"][k] == pytest.approx(value, rel=1e-9, abs=1e-9)
+        # the master, on the model it holds
+        valid, kk, bb, z0, n_ = model[bsrc[k]]
+        rendered = np.zeros(2)
+        if valid:
+            z, rate = tip["master"][0][k] @ n_, tip["master"][1][k] @ n_
+            if z < z0:
+                rendered = (kk * (z0 - z) - bb * rate) * n_
+        np.testing.assert_allclose(log["mmt.rendered_force"][k], rendered, rtol=1e-9, atol=1e-9)
+        torque = jacobian(qm[k], s.master.l1, s.master.l2).T @ rendered
+        np.testing.assert_allclose(log["master.tau"][k], g["master"][k] + torque - b_ * dqm[k], atol=1e-9, rtol=0)
+        books["master"].add(torque, dqm[k], dt)
+        history.append((k, {side: (b.inn, b.out, b.dissipated) for side, b in books.items()}))
+    check_books(log, history)
+    assert samples > 100 and any(m[0] for m in model)  # the estimator ran, and the master rendered
+
+
+def test_mmt_learns_a_stationary_elastic_tissue_and_its_force_leads_the_delayed_one(tmp_path):
+    """On a stationary elastic tissue the estimate converges to the true k within 5% (it reaches 1e-4
+    here), and the master's rendered force leads the force a force-reflecting master would feel, F_e(t -
+    T_b), by the round trip T_f + T_b: the cross-correlation peaks there, within two log samples (the
+    slave's stiff P+d adds a few ms of its own lag)."""
+    tf, tb = 0.1, 0.15
+    s = load_scenario(None, ['controller.law="mmt"', *ELASTIC_PRESS, "controller.mmt.stiffness=3000",
+                             "controller.mmt.damping=150", f"channel.forward_delay={tf}",
+                             f"channel.backward_delay={tb}", "simulation.duration=20"])
+    log, summary = run_and_read(s, tmp_path, scene=False)
+    assert summary["status"] == "ok"
+    m = summary["mmt"]
+    assert m["true_stiffness"] == s.tissue.elastic.stiffness
+    assert abs(m["stiffness_error"]) < 1e-4
+    t, k = log.t, log["mmt.stiffness"]
+    settled = t[np.flatnonzero(np.abs(k / m["true_stiffness"] - 1) >= 0.05)[-1] + 1]
+    assert settled < 5.0  # within 5% after the first press, and stays there
+    dt = t[1] - t[0]
+    rendered, pushed = log["mmt.rendered_force"][:, 1], -log["tissue_force"][:, 1]
+    shift = round(tb / dt)
+    felt = np.concatenate([np.zeros(shift), pushed[:-shift]])  # what a P-F master would hold
+    lags = np.arange(round(0.6 / dt))
+    correlation = [rendered[:rendered.size - lag] @ felt[lag:] for lag in lags]
+    assert abs(lags[int(np.argmax(correlation))] * dt - (tf + tb)) <= 2 * dt + 1e-12
+
+
+# -- the books of the earlier laws ---------------------------------------------------------------
+
+@pytest.mark.parametrize("law", ["pd", "passive_pd", "wave"])
+def test_the_earlier_laws_keep_their_books(tmp_path, law):
+    """pd and passive_pd: port (tau - g, q'), d = B |q'|^2 or (K_dis + P_eps) |q'|^2; wave: the master's port
+    (g - tau, ...) gives E_in - E_out = sum dt tau_c,m . q_m' (MODELS.md 9.1), and the violation is
+    E_out - A with A the other side's E_in(k-1) in the held packet."""
+    s, log, summary = logged(tmp_path, law, f'controller.{law}.gravity="true"', channel=RANDOM)
+    dt, fsrc, bsrc, g, _ = setting(s, log, "true")
+    c = getattr(s.controller, law)
+    books = {side: Book() for side in SIDES}
+    history, worst = [], {side: -np.inf for side in SIDES}
+    sent_in = {side: np.zeros(log.t.size) for side in SIDES}
+    for k in range(log.t.size):
+        for side in SIDES:
+            sent_in[side][k] = books[side].inn
+        for side, other, src in (("master", "slave", bsrc), ("slave", "master", fsrc)):
+            dq, coupling = log[f"{side}.dq"][k], log[f"{side}.tau"][k] - g[side][k]
+            if law == "pd":
+                d = c.damping * (dq @ dq)
+            elif law == "passive_pd":
+                d = (summary_dissipation(s) + c.extra_damping) * (dq @ dq)
+            else:
+                d = 0.0
+            if law == "wave" and side == "slave":
+                continue  # its port sees the commanded velocity (tests/test_laws.py re-derives the waves)
+            books[side].add(coupling, dq, dt, d)
+            worst[side] = max(worst[side], books[side].out - sent_in[other][src[k]])
+        history.append((k, {side: (b.inn, b.out, b.dissipated) for side, b in books.items()}))
+    for k, b in history:
+        for side in ("master",) if law == "wave" else SIDES:
+            assert log[f"energy.{side}_in"][k] == pytest.approx(b[side][0], abs=1e-9)
+            assert log[f"energy.{side}_out"][k] == pytest.approx(b[side][1], abs=1e-9)
+            assert log[f"energy.{side}_dissipated"][k] == pytest.approx(b[side][2], abs=1e-9)
+    if law != "wave":  # (wave's allowance needs the slave's book, not re-derived here)
+        for side in SIDES:
+            assert summary["passivity"]["violation"][side] == pytest.approx(worst[side], abs=1e-9)
+
+
+def summary_dissipation(s):
+    c = s.controller.passive_pd
+    return c.dissipation if c.dissipation is not None else (s.channel.forward_delay + s.channel.backward_delay) / 2 * c.stiffness
+
+
+# -- what the issue asks of them -----------------------------------------------------------------
+
+NETWORKS = {"lan": ['channel.preset="lan"'], "metro_5g": ['channel.preset="metro_5g"'],
+            "transatlantic": ['channel.preset="transatlantic"'], "satellite": ['channel.preset="satellite"'],
+            "2 s constant": ["channel.preset=\"none\"", "channel.forward_delay=2.0", "channel.backward_delay=2.0"],
+            "30% Gilbert-Elliott": ['channel.preset="none"', 'channel.loss="gilbert_elliott"',
+                                    "channel.ge_good_to_bad=0.15", "channel.ge_bad_to_good=0.35",
+                                    "channel.forward_delay=0.1", "channel.backward_delay=0.1"]}
+PASSIVE = {"tdpa pp": ['controller.law="tdpa"'], "tdpa pf": ['controller.law="tdpa"', 'controller.tdpa.base="pf"'],
+           "energy_tank pd": ['controller.law="energy_tank"'],
+           "energy_tank pf": ['controller.law="energy_tank"', 'controller.energy_tank.base="pf"']}
+
+
+def test_plain_pd_diverges_on_the_passivity_satellite_scenario(tmp_path):
+    import json
+
+    from telesurg.runner import simulate
+
+    result = simulate(load_scenario(resolve("passivity-satellite"), []), tmp_path, progress=False, scene=False)
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert result.status == summary["status"] == "diverged"
+    assert 5.0 < summary["diverged_time"] < 8.0
+
+
+@pytest.mark.parametrize("network", list(NETWORKS))
+@pytest.mark.parametrize("law", list(PASSIVE))
+def test_tdpa_and_energy_tank_stay_passive_and_bounded_at_the_gains_where_pd_diverges(tmp_path, law, network):
+    """On every preset, a 2 s constant delay and 30% Gilbert-Elliott loss: no divergence over 20 s, the
+    slave's joints within half a turn, and the passivity violation <= 0 within rounding (1e-12 of the
+    energy through the ports: the books are sums of 2e4 products, each rounded at 1e-16)."""
+    s = load_scenario(resolve("passivity-satellite"), [*PASSIVE[law], *NETWORKS[network]])
+    log, summary = run_and_read(s, tmp_path, scene=False)
+    assert summary["status"] == "ok"
+    assert np.abs(log["slave.q"]).max() < math.pi
+    p = summary["passivity"]
+    through = sum(abs(v) for v in p["energy"].values())
+    for side in SIDES:
+        assert p["violation"][side] <= 1e-12 * max(through, 1.0)
+
+
+def test_four_channel_is_transparent_without_delay_and_loses_it_under_delay(tmp_path):
+    """On the paper's scenario (its tissue, its operator, the arms starting apart), transparent = true
+    with the rigid-body nominal model gives RMS |tau_h - tau_e| below 5% of RMS |tau_e| without delay; the
+    same law with 0.2 s each way is several times worse (the known loss of transparency under delay)."""
+    errors = {}
+    for delay in (0.0, 0.2):
+        s = load_scenario(None, ['controller.law="four_channel"', 'controller.four_channel.gravity="true"',
+                                 f"channel.forward_delay={delay}", f"channel.backward_delay={delay}",
+                                 "simulation.duration=20"])
+        _, summary = run_and_read(s, tmp_path / str(delay), scene=False)
+        errors[delay] = summary["transparency"]["relative_error"]
+    assert errors[0.0] < 0.05
+    assert errors[0.2] > 4 * errors[0.0]
