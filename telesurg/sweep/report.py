@@ -212,36 +212,50 @@ def _spans_decades(values: np.ndarray) -> bool:
 
 
 def league_table(columns: dict[str, np.ndarray], diverged: np.ndarray) -> str:
-    """Laws ranked on each network by RMS sync error, peak tissue force and lowest net input energy.
+    """Laws ranked on each network by RMS sync error, peak tissue force and, where the laws keep energy
+    books (MODELS.md 9.1), the passivity violation; else the lowest net input energy.
 
-    Means over the network's runs that finished; ranks: 1 is the lowest error, the lowest peak
-    force, and the lowest net input closest to zero (the least energy the teleoperator gave out
-    beyond what it received: the most passive). A law with a diverged run is ranked last.
+    Means over the network's runs that finished, except the violation: the largest over the network's
+    runs and both sides (the worst a port ever gave out beyond its allowance). Ranks: 1 is the lowest
+    error, the lowest peak force, the smallest violation, the lowest net input closest to zero (the
+    least energy the teleoperator gave out beyond what it received). A law with a diverged run is ranked
+    last; a law without a book has no violation (n/a) and ranks after those with one. Networks are in
+    the order the sweep's axis gives them.
     """
     net_axis = next((a for a in NETWORK_AXES if a in columns), None)
     laws = columns["controller.law"]
     networks = columns[net_axis] if net_axis else np.asarray(["(as configured)"] * len(laws), dtype=object)
     sync = columns.get("sync_rms")
     peak = numeric(columns["tissue.peak_force"])
-    lowest = numeric(columns["energy.lowest_net_input"])
+    books = "passivity.violation.master" in columns
+    if books:
+        third = np.fmax(numeric(columns["passivity.violation.master"]), numeric(columns["passivity.violation.slave"]))
+        heading, reduce, better_high = "passivity violation (J)", np.nanmax, False
+    else:
+        third = numeric(columns["energy.lowest_net_input"])
+        heading, reduce, better_high = "lowest net input (J)", np.nanmean, True
     lines = ["| network | law | runs | diverged | RMS sync error (rad) | rank | peak abs(F_e) (N) | rank | "
-             "lowest net input (J) | rank |", "|---|---|---|---|---|---|---|---|---|---|"]
-    for net in sorted(set(networks), key=str):
+             f"{heading} | rank |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for net in dict.fromkeys(networks):
         at = np.asarray([v == net for v in networks])
         entries = []
-        for law in sorted(set(laws[at]), key=str):
+        for law in dict.fromkeys(laws[at]):
             mask = at & np.asarray([v == law for v in laws])
             ok = mask & ~diverged
-            means = [float(np.nanmean(v[ok])) if ok.any() else math.nan for v in (sync, peak, lowest)]
+            means = [float(np.nanmean(v[ok])) if ok.any() and np.isfinite(v[ok]).any() else math.nan
+                     for v in (sync, peak)]
+            worst = third[ok]
+            means.append(float(reduce(worst)) if ok.any() and np.isfinite(worst).any() else math.nan)
             entries.append([law, int(mask.sum()), int((mask & diverged).sum()), *means])
-        for column, better_high in ((3, False), (4, False), (5, True)):
+        for column, high in ((3, False), (4, False), (5, better_high)):
             order = sorted(range(len(entries)), key=lambda i: (entries[i][2] > 0, math.isnan(entries[i][column]),
-                                                               -entries[i][column] if better_high else
+                                                               -entries[i][column] if high else
                                                                entries[i][column]))
             for rank, i in enumerate(order, start=1):
                 entries[i].append((column, rank))
         for e in entries:
             ranks = dict(e[6:])
+            third_text = "n/a" if math.isnan(e[5]) else f"{e[5]:.3g}"
             lines.append(f"| {net} | {e[0]} | {e[1]} | {e[2]} | {e[3]:.3g} | {ranks[3]} | {e[4]:.3g} | "
-                         f"{ranks[4]} | {e[5]:.3g} | {ranks[5]} |")
+                         f"{ranks[4]} | {third_text} | {ranks[5]} |")
     return "\n".join(lines)

@@ -19,9 +19,15 @@
     controller.adaptation_gain = { loguniform = [0.01, 1.0] }
     controller.law = { choice = ["adaptive", "pd"] }
 
-An axis is a scenario key (``section.key`` or ``section.table.key``), or a
+An axis is a scenario key (``section.key`` or ``section.table.key``), a
 named table ``{keys = [...], values = [...]}`` that sets several keys to each
-value together. Runs = grid points x random points x repeats, in that order.
+value together, or a named table of cases, each setting its own keys (its
+value in the results is the case's name)::
+
+    network = { cases = { lan = { "channel.preset" = "lan" },
+                          "1 s" = { "channel.preset" = "none", "channel.forward_delay" = 1.0 } } }
+
+Runs = grid points x random points x repeats, in that order.
 """
 
 from __future__ import annotations
@@ -59,6 +65,13 @@ class Axis:
     keys: tuple[str, ...]  # the scenario keys it sets
     values: tuple[Any, ...]  # grid: the values; random: drawn values per random point
     kind: Literal["grid", "random"]
+    cases: Mapping[str, Mapping[str, Any]] | None = None  # a cases axis: each value's own keys
+
+    def assignments(self, value: Any) -> list[tuple[str, Any]]:
+        """The (key, value) pairs this axis sets for one of its values."""
+        if self.cases is not None:
+            return list(self.cases[value].items())
+        return [(key, value) for key in self.keys]
 
 
 @dataclass(frozen=True)
@@ -108,7 +121,7 @@ def _flatten(table: Mapping[str, Any], stop, prefix: str = "") -> list[tuple[str
 
 
 def _is_axis_table(value: Any) -> bool:
-    return isinstance(value, Mapping) and ("keys" in value or "values" in value)
+    return isinstance(value, Mapping) and ("keys" in value or "values" in value or "cases" in value)
 
 
 def _is_distribution(value: Any) -> bool:
@@ -151,6 +164,9 @@ def _grid_axes(grid: Any) -> list[Axis]:
         raise SweepError(f"[grid]: expected a table of keys, got {shown(grid)}")
     axes = []
     for name, value in _flatten(grid, _is_axis_table):
+        if isinstance(value, Mapping) and "cases" in value:
+            axes.append(_cases_axis(name, value))
+            continue
         if _is_axis_table(value):
             keys, values = value.get("keys"), value.get("values")
             if (not isinstance(keys, list) or not keys or not all(isinstance(k, str) for k in keys)
@@ -163,6 +179,17 @@ def _grid_axes(grid: Any) -> list[Axis]:
             raise SweepError(f"grid.{name} = {shown(values)}: expected a non-empty list of values")
         axes.append(Axis(name, tuple(keys), tuple(values), "grid"))
     return axes
+
+
+def _cases_axis(name: str, value: Mapping[str, Any]) -> Axis:
+    """A grid axis of named cases, each a table of the keys it sets."""
+    cases = value.get("cases")
+    if (set(value) - {"cases"} or not isinstance(cases, Mapping) or not cases
+            or not all(isinstance(case, Mapping) and case for case in cases.values())):
+        raise SweepError(f"grid.{name}: a cases axis is {{cases = {{name = {{\"section.key\" = value, ...}}, ...}}}}")
+    flat = {case: dict(_flatten(table, lambda v: False)) for case, table in cases.items()}
+    keys = tuple(dict.fromkeys(key for table in flat.values() for key in table))
+    return Axis(name, keys, tuple(flat), "grid", flat)
 
 
 def _random_axes(random: Any) -> tuple[list[Axis], int]:
@@ -250,8 +277,8 @@ def load_sweep(path: str | Path | None = None, data: Mapping[str, Any] | None = 
                 values, assigned = {}, {}
                 for axis, value in zip(grid, point):
                     values[axis.name] = value
-                    for key in axis.keys:
-                        assigned[key] = (f"grid {axis.name}", value)
+                    for key, setting in axis.assignments(value):
+                        assigned[key] = (f"grid {axis.name}", setting)
                 for axis in random_axes:
                     values[axis.name] = axis.values[r]
                     assigned[axis.name] = (f"random {axis.name}", axis.values[r])
