@@ -13,6 +13,11 @@ way to TASK_FIGURES (the tip against its target p*, the tracking and
 orientation errors; the rendered force F_m against -k_f R^T F_e), and the
 clutch's pressed intervals are shaded on every plot against time.
 
+A law with an energy book (MODELS.md 9.1: pd, passive_pd, wave, tdpa,
+energy_tank, four_channel, mmt) logs it, and gets PASSIVITY_FIGURES' energy
+book at each side's port (with energy_tank's two tanks); an mmt run also gets
+the slave's tissue estimate against the tissue's true values (MODELS.md 9.5).
+
 Everything here reads a :class:`telesurg.mcaplog.StateLog` (and the scenario
 it holds); nothing touches the simulator, so a log sent by a colleague gives
 the same figures.
@@ -62,6 +67,15 @@ TASK_FIGURES = {
     "task_tracking": "Task space: the slave tip against its target p*",
     "task_feedback": "Force feedback: F_m against -k_f R^T F_e",
 }
+#: A law's own figures, each drawn when the log holds what it plots (MODELS.md 9), after the rest.
+PASSIVITY_FIGURES = {
+    "energy": "Energy book at each side's port",
+    "mmt_estimate": "MMT: the slave's estimate of the tissue",
+}
+BOOK_SIDES = ("master", "slave")
+BOOK_FIELDS = tuple(f"energy.{side}_{name}" for side in BOOK_SIDES for name in ("in", "out", "dissipated"))
+TANK_FIELDS = ("tank.master", "tank.slave")
+MMT_FIELDS = ("mmt.stiffness", "mmt.damping", "mmt.samples")
 LIMIT, LOST = "#b8860b", "#7a1fa2"
 CLUTCH = "0.55"  # the clutch's pressed intervals, shaded
 #: Figures whose x axis is not time: no clutch shading.
@@ -505,6 +519,143 @@ def _task_feedback(log: StateLog, title: str):
     return fig
 
 
+def has_energy_book(log: StateLog) -> bool:
+    """Whether the log holds an energy book (MODELS.md 9.1): what energy.png plots."""
+    return all(name in log.fields for name in BOOK_FIELDS)
+
+
+def has_tanks(log: StateLog) -> bool:
+    """Whether the log holds energy_tank's two tanks (MODELS.md 9.3)."""
+    return all(name in log.fields for name in TANK_FIELDS)
+
+
+def has_mmt_estimate(log: StateLog) -> bool:
+    """Whether the log holds mmt's tissue estimate (MODELS.md 9.5): what mmt_estimate.png plots."""
+    return all(name in log.fields for name in MMT_FIELDS)
+
+
+def mmt_truth(scenario) -> tuple[float | None, float | None]:
+    """The tissue's true (k, b) that mmt's Kelvin-Voigt estimate can be held against, as summary.json's
+    "mmt" gives them: elastic has k, kelvin_voigt k and b; another model neither (None)."""
+    t = scenario.tissue
+    config = t.model_config()
+    k = float(config.stiffness) if t.model in ("elastic", "kelvin_voigt") else None
+    b = float(config.damping) if t.model == "kelvin_voigt" else None
+    return k, b
+
+
+def _outside_legend(ax, **kwargs) -> None:
+    """A legend right of the axes, clear of the data."""
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, **kwargs)
+
+
+BOOK_LINES = (("in", "E_{in}", "energy in", "#2a7f3f", "-"),
+              ("out", "E_{out}", "energy out", "#c8412d", "--"),
+              ("dissipated", "D", "dissipated", "0.35", ":"))
+
+
+def _energy(log: StateLog, title: str):
+    """One panel per side: the cumulative E_in, E_out and dissipated energy at its port (J); then, for
+    energy_tank, both tanks H_m, H_s against H_min (dashed) and H_max (dotted)."""
+    s = log.scenario()
+    tanks = has_tanks(log)
+    fig, axes = plt.subplots(3 if tanks else 2, 1, figsize=(FIGURE_SIZE[0], 6.2 if tanks else FIGURE_SIZE[1]),
+                             sharex=True, layout="constrained")
+    for ax, side in zip(axes, BOOK_SIDES):
+        finals = []
+        for name, symbol, words, color, style in BOOK_LINES:
+            values = np.asarray(log[f"energy.{side}_{name}"], dtype=float).reshape(-1)
+            ax.plot(log.t, values, color=color, linestyle=style, label=f"${symbol}$, {words}")
+            finals.append(f"${symbol}$ {values[-1]:.3g} J" if values.size else f"${symbol}$ n/a")
+        top = max(ax.get_ylim()[1], 1e-6)
+        ax.set_ylim(-0.03 * top, top)  # a book starts at 0: its lines clear of the axis
+        ax.set_ylabel("energy (J)")
+        ax.set_title(f"{side} port, cumulative; at t = {log.t[-1]:.3g} s: " + ", ".join(finals),
+                     loc="left", fontsize=9)
+        _outside_legend(ax)
+    if tanks:
+        ax = axes[2]
+        config = s.controller.energy_tank
+        for side, color, style in (("master", MASTER, "-"), ("slave", SLAVE, "--")):
+            symbol = "H_m" if side == "master" else "H_s"
+            ax.plot(log.t, np.asarray(log[f"tank.{side}"]).reshape(-1), color=color, linestyle=style,
+                    label=f"${symbol}$, {side} tank")
+        ax.axhline(config.tank_min, color=LIMIT, linestyle="--", linewidth=1.1,
+                   label=f"$H_{{min}}$ = {config.tank_min:g} J")
+        ax.axhline(config.tank_max, color="0.45", linestyle=":", linewidth=1.0,
+                   label=f"$H_{{max}}$ = {config.tank_max:g} J")
+        lowest = {side: float(np.min(log[f"tank.{side}"])) for side in BOOK_SIDES}
+        lo, hi = min(0.0, *lowest.values()), max(ax.get_ylim()[1], config.tank_max)
+        ax.set_ylim(lo - 0.05 * (hi - lo), hi)  # H_min near 0 drawn clear of the axis
+        ax.set_ylabel("tank energy (J)")
+        ax.set_title(f"energy tanks: lowest master {lowest['master']:.3g} J, slave {lowest['slave']:.3g} J",
+                     loc="left", fontsize=9)
+        _outside_legend(ax)
+    axes[-1].set_xlabel("time (s)")
+    fig.suptitle(f"{title} ({s.controller.law}; MODELS.md 9.1)")
+    return fig
+
+
+def _mmt_estimate(log: StateLog, title: str):
+    """The slave's estimate of the tissue (MODELS.md 9.5): k and b against the true values (dashed, where the
+    tissue's model has them), then the contact samples taken against min_samples. Shaded: before the
+    model is valid (fewer samples than min_samples, or k <= 0), when the master renders nothing."""
+    s = log.scenario()
+    true_k, true_b = mmt_truth(s)
+    k = np.asarray(log["mmt.stiffness"], dtype=float).reshape(-1)
+    b = np.asarray(log["mmt.damping"], dtype=float).reshape(-1)
+    samples = np.asarray(log["mmt.samples"], dtype=float).reshape(-1)
+    least = s.controller.mmt.min_samples
+    valid = (samples >= least) & (k > 0.0)
+    start = float(log.t[int(np.argmax(valid))]) if valid.any() else None
+    fig, axes = plt.subplots(3, 1, figsize=(FIGURE_SIZE[0], 6.2), sharex=True, layout="constrained")
+    panels = ((axes[0], k, true_k, "k", "stiffness", "N/m", MASTER),
+              (axes[1], b, true_b, "b", "damping", "N s/m", SLAVE))
+    for ax, values, true, symbol, name, unit, color in panels:
+        if start is None or start > log.t[0]:
+            ax.axvspan(log.t[0], log.t[-1] if start is None else start, color="0.55", alpha=0.15, linewidth=0,
+                       label="model not valid yet")
+        ax.plot(log.t, values, color=color, label=rf"$\hat {symbol}$, estimate")
+        if true is not None:
+            ax.axhline(true, color="0.2", linestyle="--", linewidth=1.0, label=f"${symbol}$ true: {true:.4g} {unit}")
+        _robust_limits(ax, values[valid] if valid.any() else values, true)
+        ax.set_ylabel(f"{name} ({unit})")
+        final = f"{values[-1]:.4g} {unit}" if values.size else "n/a"
+        if true is None:
+            error = f" (the {s.tissue.model} tissue has no true {name})"
+        else:
+            error = f", relative error {(values[-1] - true) / true:+.2%}" if true and values.size else ""
+        ax.set_title(f"{name} ${symbol}$: final {final}{error}", loc="left", fontsize=9)
+        _outside_legend(ax)
+    ax = axes[2]
+    ax.plot(log.t, samples, color="0.25", label="contact samples")
+    ax.axhline(least, color=LIMIT, linestyle="--", linewidth=1.0, label=f"min_samples = {least:g}")
+    ax.set_ylim(bottom=0.0, top=max(ax.get_ylim()[1], 1.0))
+    ax.set_ylabel("samples (physics steps)")
+    valid_text = f"valid from t = {start:.3g} s" if start is not None else "never valid"
+    ax.set_title(f"estimator: {int(samples[-1]) if samples.size else 0:,} samples in contact "
+                 f"(|F_e| > {s.controller.mmt.contact_force:g} N), {valid_text}", loc="left", fontsize=9)
+    _outside_legend(ax)
+    axes[-1].set_xlabel("time (s)")
+    fig.suptitle(f"{title}, {s.tissue.model} tissue (MODELS.md 9.5)")
+    return fig
+
+
+def _robust_limits(ax, values: np.ndarray, true: float | None) -> None:
+    """y limits about the valid estimate and the true value: the first samples' transient may be far off,
+    and it is clipped rather than allowed to flatten the rest."""
+    values = values[np.isfinite(values)]
+    points = np.concatenate([values, [true] if true is not None else []])
+    if not points.size:
+        return
+    lo, hi = float(np.percentile(points, 1)), float(np.percentile(points, 99))
+    if true is not None:
+        lo, hi = min(lo, true), max(hi, true)
+    lo, hi = min(lo, 0.0), max(hi, 0.0)
+    span = max(hi - lo, 1e-6, 0.05 * max(abs(lo), abs(hi)))
+    ax.set_ylim(lo - 0.08 * span, hi + 0.08 * span)
+
+
 def has_parameters(log: StateLog) -> bool:
     """Whether the log holds theta_hat (the adaptive law's estimates): what Fig. 9 plots."""
     return "master.theta_hat" in log.fields and "slave.theta_hat" in log.fields
@@ -521,6 +672,8 @@ def figure_title(log: StateLog, name: str) -> str:
     """A figure's title for this log: an MJCF arm's tip paths are in the world's x-z plane."""
     if name in TASK_FIGURES:
         return TASK_FIGURES[name]
+    if name in PASSIVITY_FIGURES:
+        return PASSIVITY_FIGURES[name]
     if name in TASK_TITLES and task_space(log):
         return TASK_TITLES[name]
     if name == "tip_paths" and log["master.tip"].shape[1] == 3:
@@ -530,13 +683,18 @@ def figure_title(log: StateLog, name: str) -> str:
 
 def figure_names(log: StateLog) -> list[str]:
     """The FIGURES this log gives: all, less Fig. 9 when no estimates were logged. A task-space run
-    gives TASK_FIGURES after its joint figures instead of Figs. 5 and 7 (joint errors)."""
+    gives TASK_FIGURES after its joint figures instead of Figs. 5 and 7 (joint errors). Last, the
+    PASSIVITY_FIGURES the log holds the fields of: the energy book, mmt's estimate."""
     names = [name for name in FIGURES if name != "fig9_parameters" or has_parameters(log)]
     if task_space(log):
         joint_errors = ("fig5_position_error", "fig7_velocity_error")
         names = [name for name in names if name not in joint_errors]
         at = names.index("fig6_velocities") + 1
         names[at:at] = list(TASK_FIGURES)
+    if has_energy_book(log):
+        names.append("energy")
+    if has_mmt_estimate(log):
+        names.append("mmt_estimate")
     return names
 
 
@@ -557,6 +715,8 @@ def draw_figures(log: StateLog, out_dir: str | Path, fmt: Format = "png") -> lis
         "network_ages": lambda t: _network(log, t),
         "task_tracking": lambda t: _task_tracking(log, t),
         "task_feedback": lambda t: _task_feedback(log, t),
+        "energy": lambda t: _energy(log, t),
+        "mmt_estimate": lambda t: _mmt_estimate(log, t),
     }
     intervals = clutch_intervals(log) if task_space(log) else []
     paths = []

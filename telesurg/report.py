@@ -30,6 +30,13 @@ task metrics (tracking, orientation, force-feedback error, clutch presses, RCM
 drift) instead of the joint sync-error rows, and its report the tip's
 tracking instead of the joint state norm.
 
+A law with an energy book (MODELS.md 9.1) adds the passivity violation per
+side (<= 0 is passive), its final book and, for energy_tank, the lowest tanks
+to the table, and energy.png to the figures; a joint-space run adds
+transparency's relative error (9.4), an mmt run its final estimate of the
+tissue and the estimate's error against the tissue's true values (9.5), with
+mmt_estimate.png. A run whose law logs none of these gets none of the rows.
+
 Everything is computed from the MCAP log; nothing here runs the simulator
 except :func:`reproduce`, which runs the scenarios and then reads their logs
 like any other.
@@ -52,6 +59,7 @@ from telesurg import describe
 from telesurg.dynamics import theta_from_masses, tip_jacobian
 from telesurg.figures import (
     FIGURES,
+    PASSIVITY_FIGURES,
     TASK_FIGURES,
     Format,
     draw_delay_sweep,
@@ -59,7 +67,11 @@ from telesurg.figures import (
     figure_title,
     force_magnitude,
     force_scale,
+    has_energy_book,
+    has_mmt_estimate,
+    has_tanks,
     lost_packet_times,
+    mmt_truth,
     velocity_error,
 )
 from telesurg.mcaplog import LogError, StateLog, read_state_log, resolve_log_path, scenario_of
@@ -373,16 +385,9 @@ def log_metrics(log: StateLog) -> dict:
         "passive": (s.tissue.damping >= s.tissue.stiffness * s.tissue.relaxation_time
                     if s.tissue.model == "kelvin_boltzmann" else None),
     }
-    power = {}
-    for side, key, arm in (("master", "operator_force", s.master), ("slave", "tissue_force", s.slave)):
-        q, dq = log[f"{side}.q"], log[f"{side}.dq"]
-        if arm.arm == "planar2":
-            velocity = np.array([tip_jacobian(q[i], arm.l1, arm.l2) @ dq[i] for i in range(len(t))])
-        else:  # an MJCF arm: MuJoCo's tip Jacobian of its file (telesurg.arms)
-            from telesurg.arms import load
-
-            model = load(arm.arm, gravity=s.simulation.gravity)
-            velocity = np.array([model.tip_jacobian(q[i])[:3] @ dq[i] for i in range(len(t))])
+    power, jacobians = {}, {side: tip_jacobians(log, side) for side in ("master", "slave")}
+    for side, key in (("master", "operator_force"), ("slave", "tissue_force")):
+        velocity = np.einsum("kij,kj->ki", jacobians[side], log[f"{side}.dq"])
         power[side] = np.sum(log[key] * velocity, axis=1)[steps]
     net = np.cumsum(power["master"] - power["slave"]) * period
     energy = {"operator_in": float(np.sum(power["master"]) * period),
@@ -414,7 +419,67 @@ def log_metrics(log: StateLog) -> dict:
         "theta_hat": theta, "tissue": tissue, "energy": energy, "network": network,
         "controller": {"law": s.controller.law, "margin": margin},
         **({"task": task_metrics(log)} if s.task_space and "task.target" in log.fields else {}),
+        **({"passivity": passivity_metrics(log)} if has_energy_book(log) else {}),
+        **({"transparency": transparency_metrics(log, jacobians)} if not s.task_space else {}),
+        **({"mmt": mmt_metrics(log)} if has_mmt_estimate(log) else {}),
     }
+
+
+def tip_jacobians(log: StateLog, side: str) -> np.ndarray:
+    """J(q) of one side's tip at each logged sample, (samples, dim, n): planar2's 2x2 (NOTES.md), an MJCF
+    arm's linear rows of MuJoCo's tip Jacobian of its file (telesurg.arms)."""
+    s = log.scenario()
+    arm, q = getattr(s, side), log[f"{side}.q"]
+    if arm.arm == "planar2":
+        return np.array([tip_jacobian(q[i], arm.l1, arm.l2) for i in range(len(log.t))])
+    from telesurg.arms import load
+
+    model = load(arm.arm, gravity=s.simulation.gravity)
+    return np.array([model.tip_jacobian(q[i])[:3] for i in range(len(log.t))])
+
+
+def passivity_metrics(log: StateLog) -> dict:
+    """summary.json's "passivity" (MODELS.md 9.1) from the log's samples: the final energy book, and for
+    energy_tank its tanks (the violation max H_min - H, taken at the samples). Another law's violation
+    needs its allowance, which the log does not hold: None."""
+    energy = {f"{side}_{name}": float(np.asarray(log[f"energy.{side}_{name}"]).reshape(-1)[-1])
+              for side in ("master", "slave") for name in ("in", "out", "dissipated")}
+    out = {"violation": {"master": None, "slave": None}, "allowance": None, "energy": energy}
+    if has_tanks(log):
+        tank_min = log.scenario().controller.energy_tank.tank_min
+        tanks = {side: np.asarray(log[f"tank.{side}"], dtype=float).reshape(-1) for side in ("master", "slave")}
+        out["violation"] = {side: float(tank_min - h.min()) for side, h in tanks.items()}
+        out["tank"] = {side: float(h[-1]) for side, h in tanks.items()}
+        out["tank_lowest"] = {side: float(h.min()) for side, h in tanks.items()}
+    return out
+
+
+def transparency_metrics(log: StateLog, jacobians: dict[str, np.ndarray]) -> dict:
+    """summary.json's "transparency" (MODELS.md 9.4) from the log's samples, the very samples summary.json
+    sums over: those in contact (every one, attached), with the same number of joints on both sides."""
+    s = log.scenario()
+    jm, js = jacobians["master"], jacobians["slave"]
+    if jm.shape[2] != js.shape[2]:
+        return {"samples": 0, "torque_error_rms": None, "relative_error": None}
+    tau_h = np.einsum("kij,ki->kj", jm, log["operator_force"])
+    tau_e = np.einsum("kij,ki->kj", js, log["tissue_force"])
+    keep = (np.ones(len(log.t), dtype=bool) if s.tissue.contact != "unilateral" or "in_contact" not in log.fields
+            else np.asarray(log["in_contact"]).reshape(-1) != 0)
+    gap, force = float(np.sum((tau_h - tau_e)[keep] ** 2)), float(np.sum(tau_e[keep] ** 2))
+    count = int(np.sum(keep))
+    return {"samples": count, "torque_error_rms": math.sqrt(gap / count) if count else None,
+            "relative_error": math.sqrt(gap / force) if force > 0.0 else None}
+
+
+def mmt_metrics(log: StateLog) -> dict:
+    """summary.json's "mmt" (MODELS.md 9.5) from the log's last sample, and the tissue's true values."""
+    k, b, rest, samples = (float(np.asarray(log[f"mmt.{name}"]).reshape(-1)[-1])
+                           for name in ("stiffness", "damping", "rest", "samples"))
+    true_k, true_b = mmt_truth(log.scenario())
+    return {"stiffness": k, "damping": b, "rest": rest, "samples": int(samples),
+            "true_stiffness": true_k, "true_damping": true_b,
+            "stiffness_error": None if true_k is None else (k - true_k) / true_k,
+            "damping_error": None if true_b is None else (b - true_b) / true_b}
 
 
 def task_metrics(log: StateLog) -> dict:
@@ -449,7 +514,8 @@ def run_metrics(log: StateLog, log_path: str | Path | None = None) -> tuple[dict
         return summary, "summary.json beside the log (every physics step)"
     return log_metrics(log), (f"recomputed from the log's samples at {log.scenario().simulation.log_rate:g} Hz "
                               "(no summary.json of this run beside it): time above the limit, energies, "
-                              "ages and contact losses are sampled, not summed per step")
+                              "ages and contact losses are sampled, not summed per step; a passivity violation "
+                              "needs the allowance, which only summary.json holds (energy_tank's: its sampled tanks)")
 
 
 def _number(value, unit: str = "", digits: int = 4) -> str:
@@ -516,6 +582,7 @@ def metrics_rows(m: dict, scenario: Scenario) -> list[tuple[str, str, str]]:
                      f"stale {_number(n['stale'])}; sample age {age}",
                      "master to slave" if direction == "forward" else "slave to master"))
     rows.append(_margin_row(m["controller"]["law"], m["controller"]["margin"]))
+    rows += passivity_rows(m, scenario)
     theta = m.get("theta_hat")
     if theta and len(theta["master"]) <= 6:
         rows.append(("final theta_hat", f"master {_number(theta['master'])}, slave {_number(theta['slave'])}",
@@ -526,6 +593,58 @@ def metrics_rows(m: dict, scenario: Scenario) -> list[tuple[str, str, str]]:
         rows.append(("final theta_hat, link masses", f"master {_number(masses['master'])}, "
                      f"slave {_number(masses['slave'])}",
                      f"kg, of the adaptive law's {len(theta['master'])} estimates per side (summary.json: all)"))
+    return rows
+
+
+def passivity_rows(m: dict, scenario: Scenario) -> list[tuple[str, str, str]]:
+    """The passivity violation per side and the energy book (a law with one, MODELS.md 9.1), the transparency
+    error (a joint-space run, 9.4) and mmt's final estimate (9.5): each only where the metrics have it."""
+    rows = []
+    passivity = m.get("passivity")
+    if isinstance(passivity, dict):
+        violation, energy = passivity.get("violation") or {}, passivity.get("energy") or {}
+        tank = isinstance(passivity.get("tank_lowest"), dict)
+        for side in ("master", "slave"):
+            value = violation.get(side)
+            rows.append((f"passivity violation, {side}", _number(value, "J"),
+                         ("max over steps of H_min - H, the tank drawn below its floor (MODELS.md 9.3)" if tank else
+                          "max over steps of E_out(k) - A(k), A the other side's E_in in the packet held "
+                          "(MODELS.md 9.1)")
+                         + ": <= 0 is passive, the port never put out more than it was given"
+                         + ("" if value is not None else "; n/a: the allowance A is in summary.json, not the log")))
+        for side in ("master", "slave"):
+            if all(f"{side}_{name}" in energy for name in ("in", "out", "dissipated")):
+                rows.append((f"energy book, {side}",
+                             f"in {_number(energy[f'{side}_in'], 'J')}, out {_number(energy[f'{side}_out'], 'J')}, "
+                             f"dissipated {_number(energy[f'{side}_dissipated'], 'J')}",
+                             f"E_in, E_out and D at the {side}'s port at the end of the run (MODELS.md 9.1)"))
+        if tank:
+            lowest = passivity["tank_lowest"]
+            rows.append(("lowest tank", f"master {_number(lowest.get('master'), 'J')}, "
+                         f"slave {_number(lowest.get('slave'), 'J')}",
+                         f"min over steps of H_m, H_s; H_min = {scenario.controller.energy_tank.tank_min:g} J"))
+    transparency = m.get("transparency")
+    if isinstance(transparency, dict):
+        samples = transparency.get("samples")
+        rows.append(("transparency, relative error", _number(transparency.get("relative_error")),
+                     "RMS abs(tau_h - tau_e) / RMS abs(tau_e), tau_h = J_m^T F_h, tau_e = J_s^T F_e, over "
+                     f"{_number(samples)} logged samples in contact; 0 is transparent (MODELS.md 9.4)"))
+        rows.append(("transparency, RMS torque error", _number(transparency.get("torque_error_rms"), "N m"),
+                     "RMS abs(tau_h - tau_e) over the same samples"))
+    mmt = m.get("mmt")
+    if isinstance(mmt, dict):
+        rows.append(("MMT final estimate", f"k = {_number(mmt.get('stiffness'), 'N/m')}, "
+                     f"b = {_number(mmt.get('damping'), 'N s/m')}, z_0 = {_number(mmt.get('rest'), 'm')}",
+                     f"the slave's Kelvin-Voigt estimate along the contact normal, from {_number(mmt.get('samples'))} "
+                     "physics steps in contact (MODELS.md 9.5)"))
+        errors = []
+        for symbol, name, unit in (("k", "stiffness", "N/m"), ("b", "damping", "N s/m")):
+            error, true = mmt.get(f"{name}_error"), mmt.get(f"true_{name}")
+            errors.append(f"{symbol} n/a" if error is None or true is None else
+                          f"{symbol} {_number(error)} = {float(error):+.2%} (true {_number(true, unit)})")
+        rows.append(("MMT estimate, relative error", ", ".join(errors),
+                     f"(estimate - true) / true, the {scenario.tissue.model} tissue's own values "
+                     "(elastic: k; kelvin_voigt: k and b; n/a where it has none)"))
     return rows
 
 
@@ -613,7 +732,7 @@ class Report:
 def report_files() -> list[str]:
     """Every file report and reproduce write into their directory, in every format: what a new report
     removes first, as stale, and what an interrupted one removes again."""
-    stems = [*FIGURES, *TASK_FIGURES, "theorem1_delay_sweep"]
+    stems = [*FIGURES, *TASK_FIGURES, *PASSIVITY_FIGURES, "theorem1_delay_sweep"]
     return ["report.md"] + [f"{stem}.{fmt}" for stem in stems for fmt in ("png", "svg", "pdf")]
 
 

@@ -235,7 +235,8 @@ def random_arm_scenario(rng: np.random.Generator, index: int, folder) -> list[st
         if law == "wave":
             args.append(f"controller.wave.impedance={damping}")
         if law == "four_channel":
-            args += [f"controller.four_channel.cm_position={stiffness}", f"controller.four_channel.cm_velocity={damping}",
+            args += [f"controller.four_channel.cm_position={stiffness}",
+                     f"controller.four_channel.cm_velocity={damping}",
                      f"controller.four_channel.c5={pick([0.0, -0.5])}"]
         args += passivity_variants(law, pick)
     model = list(TISSUES)[index % len(TISSUES)]

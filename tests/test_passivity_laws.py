@@ -405,7 +405,9 @@ def test_the_earlier_laws_keep_their_books(tmp_path, law):
 
 def summary_dissipation(s):
     c = s.controller.passive_pd
-    return c.dissipation if c.dissipation is not None else (s.channel.forward_delay + s.channel.backward_delay) / 2 * c.stiffness
+    if c.dissipation is not None:
+        return c.dissipation
+    return (s.channel.forward_delay + s.channel.backward_delay) / 2 * c.stiffness
 
 
 # -- what the issue asks of them -----------------------------------------------------------------
@@ -461,3 +463,52 @@ def test_four_channel_is_transparent_without_delay_and_loses_it_under_delay(tmp_
         errors[delay] = summary["transparency"]["relative_error"]
     assert errors[0.0] < 0.05
     assert errors[0.2] > 4 * errors[0.0]
+
+
+# -- both engines, bit for bit -------------------------------------------------------------------
+
+PSM_GAINS = {"stiffness": "[20.0, 20.0, 300.0, 0.05, 0.05, 0.05, 0.01]",
+             "damping": "[2.0, 2.0, 20.0, 0.005, 0.005, 0.005, 0.001]"}
+
+
+def law_gains(law: str) -> list[str]:
+    """The PSM's joint gains in each law's own keys (four_channel: its local and, transparent, cross channels)."""
+    if law == "four_channel":
+        return [f"controller.four_channel.cm_position={PSM_GAINS['stiffness']}",
+                f"controller.four_channel.cs_position={PSM_GAINS['stiffness']}",
+                f"controller.four_channel.cm_velocity={PSM_GAINS['damping']}",
+                f"controller.four_channel.cs_velocity={PSM_GAINS['damping']}"]
+    return [f"controller.{law}.{key}={value}" for key, value in PSM_GAINS.items()]
+
+
+@pytest.mark.parametrize("arm", ["planar2", "psm"])
+@pytest.mark.parametrize("law", ["tdpa", "energy_tank", "four_channel", "mmt"])
+def test_both_engines_agree_bit_for_bit_under_a_random_channel(tmp_path, law, arm):
+    """Every /telesurg/state message (energy books and estimates included) and summary.json, byte for byte,
+    with jitter, bursty loss, a send period and a sinusoidal delay; on planar2 and on twin PSMs in contact
+    with a heart wall (psm-palpation's)."""
+    import json
+
+    from test_engines import WALL, messages
+
+    from telesurg.runner import simulate
+
+    if arm == "planar2":
+        base, overrides = None, [f'controller.law="{law}"', "simulation.duration=0.5", "simulation.log_rate=1000",
+                                 *RANDOM, 'tissue.contact="unilateral"', "tissue.surface_offset=0.002"]
+    else:
+        base, overrides = resolve("psm-palpation"), [f'controller.law="{law}"', *law_gains(law),
+                                                     "simulation.duration=3.0", *RANDOM]
+    results = {}
+    for engine in ("native", "python"):
+        out = tmp_path / engine
+        result = simulate(load_scenario(base, [*overrides, f'simulation.engine="{engine}"']), out, progress=False,
+                          scene=False)
+        summary = json.loads((out / "summary.json").read_text())
+        results[engine] = (result.status, messages(out), {k: v for k, v in summary.items() if k not in WALL})
+    assert results["native"][0] == results["python"][0] == "ok"
+    assert len(results["native"][1]) > 100
+    assert results["native"][1] == results["python"][1]
+    assert results["native"][2] == results["python"][2]
+    last_state = next(data for topic, _, data in reversed(results["native"][1]) if topic.endswith("state"))
+    assert "passivity" in results["native"][2] and "energy" in json.loads(last_state)

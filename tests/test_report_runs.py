@@ -51,7 +51,7 @@ def test_a_pd_run_gets_a_metrics_table_and_no_verdicts(pd_run, tmp_path):
     names = [p.stem for p in report.figures]
     assert "fig9_parameters" not in names  # no theta_hat to plot
     assert {"tissue_force", "network_ages", "tissue_hysteresis"} <= set(names)
-    assert set(names) == set(FIGURES) - {"fig9_parameters"}
+    assert set(names) == (set(FIGURES) - {"fig9_parameters"}) | {"energy"}  # pd keeps an energy book
 
 
 def test_without_its_summary_the_metrics_are_recomputed_from_the_log(pd_run, tmp_path):

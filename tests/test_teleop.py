@@ -436,6 +436,10 @@ def test_a_person_works_the_clutch_of_a_task_space_run_over_websocket(tmp_path):
         with connect(url, subprotocols=["foxglove.sdk.v1"], open_timeout=10, close_timeout=2) as ws:
             client = FoxgloveClient(ws)
             client.pump(lambda: client.info is not None and COMMAND_TOPIC in client.channels)
+            # the state's first sample says the run is serving (foxglove-sdk 0.30.3 may refuse a subscription
+            # sent the moment a channel is advertised)
+            client.subscribe(2, "/telesurg/state")
+            client.pump(lambda: any(sub == 2 for sub, _ in client.received))
             client.subscribe(1, COMMAND_TOPIC)
             client.advertise(10, COMMAND_TOPIC, COMMAND_SCHEMA_NAME)
             time.sleep(0.2)

@@ -15,6 +15,16 @@ A law module (one per file in this folder) defines:
   variables) instead of the t = 0 one; ``MIN_DELAY_STEPS``: the least delay its channel allows;
 - ``margin(config, summary_network, scenario)``: its stability margin for summary.json, or None.
 
+Optional (MODELS.md 9):
+
+- ``ENERGY_BOOK = True``: its state starts with the energy book (telesurg.layout ``B_*``: E_in, E_out,
+  dissipated, allowance, tank), which its ``torque`` keeps (:func:`keep_book`); the engine then sends its
+  E_in in every packet, logs ``energy.*`` and reports the passivity violation. ``TANK = True``: it also
+  logs the book's tank entry (``tank.*``).
+- ``message_width(n, dim)``: its message's width when it sends more than 2 n floats.
+- ``log_fields(n, dim)``: further logged fields, (name "group.key", width, side, state entry, description).
+- ``SUMMARY_STATE``: slave state entries that summary.json reports (appended to the accumulators).
+
 Every law runs on any arm: ``n`` joints from the port, gravity from the arm's own model
 (:func:`gravity_compensation`). On planar2 each does exactly the paper's arithmetic.
 """

@@ -24,8 +24,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
-from telesurg.config import Gain, spec
 from telesurg.arms import kernels as arm_kernels
+from telesurg.config import Gain, spec
 from telesurg.control.base import (
     BOOK,
     Gravity,
