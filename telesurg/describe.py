@@ -19,6 +19,12 @@ def law(s: Scenario) -> str:
     if name == PAPER_LAW:
         leak = f", leakage {s.controller.leakage:g} 1/s" if s.controller.leakage else ""
         return f"adaptive (the paper's){leak}"
+    if name in ("tdpa", "energy_tank"):
+        return f"{name} on a {getattr(s.controller, name).base} base coupling"
+    if name == "four_channel":
+        c = s.controller.four_channel
+        how = f"transparent, {c.nominal.replace('_', '-')} nominal" if c.transparent else "given channels"
+        return f"four_channel ({how})"
     return name
 
 
