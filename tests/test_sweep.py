@@ -55,6 +55,38 @@ def test_a_linked_axis_sets_several_keys_together():
         (50.0, 50.0), (80.0, 80.0)]
 
 
+def test_a_cases_axis_sets_each_case_s_own_keys_and_records_its_name():
+    sweep = load_sweep(data={**SHORT, "grid": {"network": {"cases": {
+        "lan": {"channel.preset": "lan"},
+        "1 s": {"channel": {"preset": "none", "forward_delay": 1.0, "backward_delay": 1.0}}}}}})
+    assert [r.values["network"] for r in sweep.runs] == ["lan", "1 s"]
+    lan, slow = (r.scenario.channel for r in sweep.runs)
+    assert lan.preset == "lan" and lan.forward_delay == 0.002  # the preset's own delay, not the base's
+    assert slow.preset == "none" and (slow.forward_delay, slow.backward_delay) == (1.0, 1.0)
+    axis = sweep.describe()["axes"][0]
+    assert axis["values"] == ["lan", "1 s"] and axis["keys"] == ["channel.preset", "channel.forward_delay",
+                                                                 "channel.backward_delay"]
+
+
+@pytest.mark.parametrize("cases", [[], {}, {"a": {}}, {"a": 1}])
+def test_a_malformed_cases_axis_is_refused_in_one_line(cases):
+    with pytest.raises(SweepError) as info:
+        load_sweep(data={**SHORT, "grid": {"network": {"cases": cases}}})
+    assert "grid.network: a cases axis is" in str(info.value) and "\n" not in str(info.value)
+
+
+def test_the_shipped_passivity_league_expands_to_eight_laws_on_six_networks():
+    from telesurg.sweep.spec import spec_path
+
+    sweep = load_sweep(spec_path("passivity-league"))
+    assert len(sweep.runs) == 8 * 6 * 5
+    assert len({r.values["controller.law"] for r in sweep.runs}) == 8
+    networks = list(dict.fromkeys(r.values["network"] for r in sweep.runs))
+    assert networks == ["lan", "metro_5g", "transatlantic", "satellite", "1 s constant", "jittery lossy"]
+    lossy = next(r.scenario.channel for r in sweep.runs if r.values["network"] == "jittery lossy")
+    assert (lossy.jitter, lossy.loss, lossy.forward_delay) == ("pareto", "gilbert_elliott", 0.03)
+
+
 def test_loguniform_and_choice():
     sweep = load_sweep(data={**SHORT, "random": {"n": 50, "seed": 1, "controller": {
         "adaptation_gain": {"loguniform": [0.01, 1.0]}, "law": {"choice": ["adaptive", "pd"]}}}})
@@ -322,3 +354,21 @@ def test_a_sweep_of_psm_runs_keeps_every_joint_and_its_metric_is_over_all_of_the
         assert [rows[run][f"sync_error.rms.{j}"] for j in range(7)] == rms
         assert columns["sync_rms"][i] == pytest.approx(np.sqrt(np.mean(np.square(rms))), rel=1e-15)
     assert derived_definition("sync_rms", columns) == "RMS sync error over the 7 joints (rad; m for a slide joint)"
+
+
+def test_the_league_ranks_the_passivity_violation_where_laws_keep_books(tmp_path):
+    """A law without a book (adaptive) has n/a and ranks after those with one; the networks keep the
+    axis's order, not the alphabet's."""
+    from telesurg.sweep.report import draw
+
+    sweep = load_sweep(data={**SHORT, "grid": {"controller": {"law": ["adaptive", "tdpa", "pd"]},
+                                               "network": {"cases": {"slow": {"channel.forward_delay": 0.2},
+                                                                     "fast": {"channel.forward_delay": 0.0}}}}})
+    run_sweep(sweep, tmp_path / "out", jobs=1)
+    league = draw(tmp_path / "out").league
+    lines = [line for line in league.splitlines() if line.startswith("| slow") or line.startswith("| fast")]
+    assert "passivity violation (J)" in league.splitlines()[0]
+    assert [line.split(" | ")[0] for line in lines] == ["| slow"] * 3 + ["| fast"] * 3
+    cells = {tuple(c.strip() for c in line.split("|")[1:3]): line.split("|") for line in lines}
+    assert cells[("slow", "adaptive")][9].strip() == "n/a" and cells[("slow", "adaptive")][10].strip() == "3"
+    assert float(cells[("slow", "tdpa")][9]) <= 1e-12 and cells[("slow", "tdpa")][10].strip() == "1"
