@@ -561,7 +561,8 @@ def _check_arms(s: Scenario, arms: dict[str, _ArmChoice]) -> None:
         raise ScenarioError(
             f"master.arm = {shown(m.name)} ({m.n} joints) and slave.arm = {shown(sl.name)} ({sl.n} joints): "
             f"controller.law = {shown(s.controller.law)} couples the arms joint to joint, so both need the same "
-            "number of joints (and planar2 pairs only with planar2); a task-space law (task_pf, task_pp, task_wave) "
+            "number of joints (and planar2 pairs only with planar2); a task-space law (" + ", ".join(sorted(TASK_LAWS))
+            + ") "
             "couples their tips instead")
     for side in SIDES:
         arm, config = arms[side], getattr(s, side)
@@ -596,7 +597,8 @@ def _check_arms(s: Scenario, arms: dict[str, _ArmChoice]) -> None:
                             "numbers (horizontal, vertical)" + ("" if m.planar else ", or 3 (x, y, z)"))
     if o.waypoints and len(o.waypoints[0]) == 7 and not s.task_space:
         raise ScenarioError(f"operator.waypoints[0] = {shown(list(o.waypoints[0]))}: 7-column rows carry the "
-                            "handle's orientation, which only task-space laws (task_pf, task_pp, task_wave) use: "
+                            "handle's orientation, which only task-space laws (" + ", ".join(sorted(TASK_LAWS))
+                            + ") use: "
                             "[t, dx, dy, dz]")
     if o.waypoints and len(o.waypoints[0]) == 4 and dim == 2:
         raise ScenarioError(f"operator.waypoints[0] = {shown(list(o.waypoints[0]))}: planar2 moves in its plane: "
@@ -618,10 +620,10 @@ def _check_arms(s: Scenario, arms: dict[str, _ArmChoice]) -> None:
 def _check_passivity_laws(s: Scenario) -> None:
     """energy_tank's tank levels are ordered; four_channel's transparent channels are derived, not given."""
     c = s.controller
-    if c.law == "energy_tank":
-        e = c.energy_tank
+    if c.law in ("energy_tank", "task_tank"):
+        e = getattr(c, c.law)
         if not e.tank_min < e.tank_initial <= e.tank_max:
-            raise ScenarioError(f"controller.energy_tank: tank_min = {e.tank_min!r}, tank_initial = "
+            raise ScenarioError(f"controller.{c.law}: tank_min = {e.tank_min!r}, tank_initial = "
                                 f"{e.tank_initial!r}, tank_max = {e.tank_max!r}: expected tank_min < tank_initial "
                                 "<= tank_max (J)")
     if c.law == "four_channel" and c.four_channel.transparent:

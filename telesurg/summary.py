@@ -165,7 +165,7 @@ def _passivity(scenario, a: list[float]) -> tuple[dict | None, dict | None]:
     }
     if getattr(book, "TANK", False):
         out["tank"] = {side: b[L.B_TANK] for side, b in books.items()}
-        tank_min = scenario.controller.energy_tank.tank_min
+        tank_min = getattr(scenario.controller, scenario.controller.law).tank_min
         out["tank_lowest"] = {side: (None if v is None else tank_min - v) for side, v in violation.items()}
     return out, transparency
 

@@ -359,7 +359,7 @@ def test_task_pp_pulls_the_master_to_the_scaled_slave(tmp_path):
 
 def random_task_scenario(rng, index):
     pick = lambda items: items[int(rng.integers(len(items)))]  # noqa: E731
-    law = sorted(TASK_LAWS)[index % 3]
+    law = sorted(TASK_LAWS)[index % len(TASK_LAWS)]
     delay = pick([0.001, 0.005, 0.02])
     return ['simulation.duration=0.3', "simulation.log_rate=1000", f'controller.law="{law}"',
             f'simulation.integrator="{pick(["euler", "implicitfast", "rk4"])}"',
@@ -377,7 +377,7 @@ def random_task_scenario(rng, index):
             f"channel.seed={int(rng.integers(1000))}", "teleop.grip=[[0, 0.5], [0.2, 0.8]]"]
 
 
-@pytest.mark.parametrize("index", range(6))
+@pytest.mark.parametrize("index", range(10))  # two per task-space law
 def test_randomized_task_scenarios_agree_bit_for_bit(tmp_path, index):
     from test_engines import both
 

@@ -41,6 +41,7 @@ from telesurg.layout import (
     B_DISSIPATED,
     B_IN,
     B_OUT,
+    B_TANK,
     BOOK,
     SIDE_ARM,
     SIDE_BOOK,
@@ -157,13 +158,42 @@ def squared_norm(U, a, n):
     return total
 
 
+@kernel
+def tank_exchange(U, s, rho, h_max, sent, credited, held_sent):
+    """MODELS.md 9.3's send and receive on the tank at U[s + B_TANK]: e = rho max(H - H_max, 0) leaves
+    (U[sent] += e), then the held packet's cumulative S minus what was credited (U[credited]) arrives."""
+    excess = U[s + B_TANK] - h_max
+    e = rho * excess if excess > 0.0 else 0.0
+    U[s + B_TANK] -= e
+    U[sent] += e
+    U[s + B_TANK] += held_sent - U[credited]
+    U[credited] = held_sent
+
+
+@kernel
+def tank_outgoing(U, s, rho, h_max):
+    """e(k) = rho max(H - H_max, 0): the energy the packet about to be sent takes from the tank."""
+    excess = U[s + B_TANK] - h_max
+    return rho * excess if excess > 0.0 else 0.0
+
+
+@kernel
+def tank_scale(tank, h_min, payment):
+    """MODELS.md 9.3's s: 1, or the share of a payment p > 0 that leaves the tank at H_min exactly."""
+    if payment > 0.0 and tank - payment < h_min:
+        scale = (tank - h_min) / payment
+        return scale if scale > 0.0 else 0.0
+    return 1.0
+
+
 def empty_book() -> list[float]:
     """The energy book's initial entries (MODELS.md 9.1): every energy 0; no tank."""
     return [0.0] * BOOK
 
 
 __all__ = ["BOOK", "Gravity", "Packed", "SideContext", "empty_book", "gravity_compensation", "gravity_theta",
-           "held_allowance", "keep_book", "measured_torque", "per_joint", "smallest", "squared_norm"]
+           "held_allowance", "keep_book", "measured_torque", "per_joint", "smallest", "squared_norm",
+           "tank_exchange", "tank_outgoing", "tank_scale"]
 
 
 def per_joint(value, n: int) -> list[float]:

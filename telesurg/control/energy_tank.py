@@ -27,6 +27,9 @@ from telesurg.control.base import (
     keep_book,
     measured_torque,
     per_joint,
+    tank_exchange,
+    tank_outgoing,
+    tank_scale,
 )
 from telesurg.kernel import kernel
 from telesurg.layout import (
@@ -88,11 +91,6 @@ def theta_logged(side: SideContext) -> int:
     return 0
 
 
-@kernel
-def outgoing(U, p, s):
-    """e(k) = rho max(H - H_max, 0): the energy packet k takes from this side's tank."""
-    excess = U[s + B_TANK] - U[p + HMAX]
-    return U[p + RHO] * excess if excess > 0.0 else 0.0
 
 
 @kernel
@@ -107,7 +105,7 @@ def message(U, port):
             U[out + j] = U[q + j]
     for j in range(n):
         U[out + n + j] = 0.0
-    U[out + n] = U[s + SENT] + outgoing(U, p, s)
+    U[out + n] = U[s + SENT] + tank_outgoing(U, s, U[p + RHO], U[p + HMAX])
 
 
 @kernel
@@ -117,13 +115,7 @@ def torque(U, port, xpos, xmat):
                            int(U[port + SIDE_HELD]), int(U[port + SIDE_TAU]), int(U[port + SIDE_SCRATCH]))
     gravity_compensation(U, port, xpos, xmat, U, p + JOINTS + 2 * n, g)
     dt, stiffness, damping = U[p + DT], p + JOINTS, p + JOINTS + n
-    # send, then receive
-    e = outgoing(U, p, s)
-    U[s + B_TANK] -= e
-    U[s + SENT] += e
-    held_sent = U[h + n]
-    U[s + B_TANK] += held_sent - U[s + CREDITED]
-    U[s + CREDITED] = held_sent
+    tank_exchange(U, s, U[p + RHO], U[p + HMAX], s + SENT, s + CREDITED, U[h + n])  # send, then receive
     # the transparency layer's desired torque
     desired = g + n
     reflect = U[p + BASE] != 0.0 and U[p + SIDE] == 0.0
@@ -137,12 +129,7 @@ def torque(U, port, xpos, xmat):
         asked += U[desired + j] * v
     # the passivity layer: scale it down so that H stays at or above H_min
     tank = U[s + B_TANK]
-    payment = dt * asked
-    scale = 1.0
-    if payment > 0.0 and tank - payment < U[p + HMIN]:
-        scale = (tank - U[p + HMIN]) / payment
-        if scale < 0.0:
-            scale = 0.0
+    scale = tank_scale(tank, U[p + HMIN], dt * asked)
     paid = 0.0
     dissipated = 0.0
     for j in range(n):

@@ -28,9 +28,26 @@ import numpy as np
 from telesurg.arms import chain
 from telesurg.arms.kernels import mat_to_quat
 from telesurg.config import spec
-from telesurg.control.base import Gravity, Packed, SideContext, gravity_compensation, gravity_theta
+from telesurg.control.base import (
+    Gravity,
+    Packed,
+    SideContext,
+    gravity_compensation,
+    gravity_theta,
+    held_allowance,
+    keep_book,
+    squared_norm,
+    tank_exchange,
+    tank_outgoing,
+    tank_scale,
+)
 from telesurg.kernel import kernel
 from telesurg.layout import (
+    B_ALLOWANCE,
+    B_IN,
+    B_OUT,
+    B_TANK,
+    BOOK,
     H_DT,
     H_R_FE,
     H_R_TASK,
@@ -43,6 +60,7 @@ from telesurg.layout import (
     SIDE_N,
     SIDE_OUT,
     SIDE_Q,
+    SIDE_SCRATCH,
     SIDE_TASK,
     SIDE_TAU,
     SIDE_TIP,
@@ -55,13 +73,14 @@ from telesurg.layout import (
 from telesurg.linalg import cholesky, cholesky_solve
 from telesurg.operator.waypoints import target as waypoint_target
 
-PF, PP, WAVE = 0.0, 1.0, 2.0
+PF, PP, WAVE, TDPA, TANK = 0.0, 1.0, 2.0, 3.0, 4.0  # TDPA, TANK: force reflection under a PC or a tank
 
 # -- the messages (both directions padded to MESSAGE) -----------------------------------------------
 # master -> slave: the wave u_m (task_wave, else 0), p_m, R_m (row-major), v_m, w_m, c(k), grip angle
 F_WAVE, F_P, F_R, F_V, F_W, F_CLUTCH, F_GRIP = 0, 3, 6, 15, 18, 21, 22
 # slave -> master: the wave v_s, p_s, R_s, F_e, the anchors a_s and a_m, the slave's release epoch
 B_WAVE, B_P, B_R, B_FE, B_AS, B_AM, B_EPOCH = 0, 3, 6, 15, 18, 21, 24
+M_SENT = 25  # both directions: task_tank's cumulative energy sent S (MODELS.md 9.6), else 0
 MESSAGE, ZERO_WAVE = TASK_MESSAGE, TASK_ZERO_WAVE
 
 # -- a side's task workspace (U[port + SIDE_TASK]) --------------------------------------------------
@@ -115,13 +134,15 @@ WJ, WM, WMAP, WX, WA, WF, WY, WG = range(8)
 P_REG = 7  # R, 9 row-major
 (P_KP, P_DP, P_KO, P_DO, P_MU, P_BN, P_KJ, P_BJ, P_BM, P_KG, P_BG, P_KM, P_BC, P_WB, P_WKP, P_WKD, P_SQRT_2B,
  P_SQRT_2_OVER_B, P_GRIPPER_SCALE, P_GRIP_JOINT, P_JAW_JOINT, P_KR, P_BR,
- P_A_HOME, P_A_CLUTCH, P_A_GRIP, P_A_ROT, P_A_THETA) = range(16, 44)
-FIXED = 44
+ P_A_HOME, P_A_CLUTCH, P_A_GRIP, P_A_ROT, P_A_THETA, P_VTH, P_H0, P_HMIN, P_HMAX, P_RHO) = range(16, 49)
+FIXED = 49
 
-# -- state (one layout for both sides) -----------------------------------------------------------
+# -- state (one layout for both sides), after the energy book (MODELS.md 9.1, 9.6) -------------------
 (S_STARTED, S_AM, S_AS, S_RALIGN, S_PSTAR, S_RSTAR, S_VSTAR, S_WSTAR, S_CPREV, S_EPOCH, S_XD, S_JAW, S_RM0,
- S_PRESSES, S_LIVE_CLUTCH) = (0, 1, 4, 7, 16, 19, 28, 31, 34, 35, 36, 39, 40, 49, 50)
-STATE = 51  # S_LIVE_CLUTCH: the pedal as a person presses it live (telesurg.teleop; the python engine writes it)
+ S_PRESSES, S_LIVE_CLUTCH, S_SENT, S_CREDITED) = (BOOK + v for v in (0, 1, 4, 7, 16, 19, 28, 31, 34, 35, 36, 39,
+                                                                  40, 49, 50, 51, 52))
+STATE = BOOK + 53  # S_LIVE_CLUTCH: the pedal as a person presses it live (telesurg.teleop; the python engine
+# writes it); S_XD: task_wave's x_d, task_tdpa's command p_d; S_SENT, S_CREDITED: task_tank's S and R
 
 # -- the row's task block (U[H_R_TASK] + ...) ----------------------------------------------------
 (R_TARGET, R_TARGET_QUAT, R_ORIENTATION, R_FEEDBACK, R_FEEDBACK_ERROR, R_CLUTCH, R_HELD_CLUTCH, R_JAW,
@@ -168,6 +189,20 @@ class WaveGains(SlaveGains):
     impedance: float = spec(20.0, "N s/m", gt=0.0, le=1e6, doc="task_wave: wave impedance b per axis")
 
 
+@dataclass(frozen=True)
+class TDPAGains(SlaveGains):
+    velocity_threshold: float = spec(0.0, "m/s", ge=0.0,
+                                     doc="task_tdpa: v_th, the master's PC acts only above |x_m'| = v_th")
+
+
+@dataclass(frozen=True)
+class TankGains(SlaveGains):
+    tank_initial: float = spec(0.5, "J", gt=0.0, doc="task_tank: H_0, each tank at t = 0")
+    tank_min: float = spec(0.01, "J", ge=0.0, doc="task_tank: H_min, below which no desired output takes a tank")
+    tank_max: float = spec(1.0, "J", gt=0.0, doc="task_tank: H_max, above which a fraction goes to the other side")
+    transfer: float = spec(0.05, "", gt=0.0, le=1.0, doc="task_tank: rho, the fraction of H - H_max per packet")
+
+
 def pack(kind: float, config: SlaveGains, side: SideContext) -> Packed:
     """A side's parameters (FIXED, then home, clutch, grip, the hand's rotation rows, theta_g)."""
     teleop = side.teleop
@@ -199,6 +234,14 @@ def pack(kind: float, config: SlaveGains, side: SideContext) -> Packed:
     has_gripper = teleop.gripper_joint in side.peer_joint_names
     params[P_JAW_JOINT] = float(side.joint_index(teleop.jaw_joint)) if side.side == "slave" and has_gripper else -1.0
     params[P_KR], params[P_BR] = side.rotational_stiffness, side.rotational_damping
+    state = [0.0] * STATE
+    if isinstance(config, TDPAGains):
+        params[P_VTH] = config.velocity_threshold
+    if isinstance(config, TankGains):
+        params[P_H0], params[P_HMIN] = config.tank_initial, config.tank_min
+        params[P_HMAX], params[P_RHO] = config.tank_max, config.transfer
+        state[B_TANK] = config.tank_initial
+        state[B_ALLOWANCE] = config.tank_initial - config.tank_min
     tail: list[float] = []
     params[P_A_HOME] = float(FIXED + len(tail))
     tail += list(side.home)
@@ -211,7 +254,7 @@ def pack(kind: float, config: SlaveGains, side: SideContext) -> Packed:
     tail += [float(len(rows)), *[float(v) for row in rows for v in row]]
     params[P_A_THETA] = float(FIXED + len(tail))
     tail += list(gravity_theta(config.gravity, side))
-    return Packed(params + tail, [0.0] * STATE)
+    return Packed(params + tail, state)
 
 
 def packer(kind: float):
@@ -418,6 +461,8 @@ def master_message(U, port, t):
     U[out + F_GRIP] = U[int(U[port + SIDE_Q]) + joint] if joint >= 0 else 0.0
     for i in range(F_GRIP + 1, MESSAGE):
         U[out + i] = 0.0
+    if U[p + P_KIND] == TANK:
+        U[out + M_SENT] = U[s + S_SENT] + tank_outgoing(U, s, U[p + P_RHO], U[p + P_HMAX])
 
 
 @kernel
@@ -445,7 +490,7 @@ def master_torque(U, port, xpos, xmat, t):
     hand_torque(U, port, t)
     fx, fy, fz = 0.0, 0.0, 0.0
     if c == 0.0 and U[p + P_FEEDBACK] != 0.0:
-        if kind == PF:
+        if kind == PF or kind == TDPA or kind == TANK:
             kf = U[p + P_KF]
             fx, fy, fz = rotate_t(U, r, -kf * U[h + B_FE], -kf * U[h + B_FE + 1], -kf * U[h + B_FE + 2])
         elif kind == PP:
@@ -465,10 +510,28 @@ def master_torque(U, port, xpos, xmat, t):
             cy = b * xy - c2b * U[h + B_WAVE + 1]
             cz = b * xz - c2b * U[h + B_WAVE + 2]
             fx, fy, fz = rotate_t(U, r, -scale * cx, -scale * cy, -scale * cz)
+    dt = U[p + P_DT]
+    dissipated = 0.0
+    if kind == TDPA:  # the impedance-type PC (MODELS.md 9.6)
+        power = -(fx * U[tipv] + fy * U[tipv + 1] + fz * U[tipv + 2])
+        pc = held_allowance(U, port) - (U[s + B_OUT] + dt * (-power if power < 0.0 else 0.0))
+        speed2 = squared_norm(U, tipv, 3)
+        if power < 0.0 and pc < 0.0 and speed2 > 0.0 and math.sqrt(speed2) > U[p + P_VTH]:
+            beta = -pc / (dt * speed2)
+            fx, fy, fz = fx - beta * U[tipv], fy - beta * U[tipv + 1], fz - beta * U[tipv + 2]
+            dissipated = beta * speed2
+    elif kind == TANK:  # the passivity layer: send, receive, then pay for F_d . x_m' (MODELS.md 9.3, 9.6)
+        tank_exchange(U, s, U[p + P_RHO], U[p + P_HMAX], s + S_SENT, s + S_CREDITED, U[h + M_SENT])
+        scale = tank_scale(U[s + B_TANK], U[p + P_HMIN], dt * (fx * U[tipv] + fy * U[tipv + 1] + fz * U[tipv + 2]))
+        fx, fy, fz = scale * fx, scale * fy, scale * fz
+        U[s + B_TANK] -= dt * (fx * U[tipv] + fy * U[tipv + 1] + fz * U[tipv + 2])
     row = int(U[H_R_TASK])
     U[row + R_FEEDBACK] = fx
     U[row + R_FEEDBACK + 1] = fy
     U[row + R_FEEDBACK + 2] = fz
+    keep_book(U, port, dt, row + R_FEEDBACK, tipv, 3, dissipated)
+    if kind == TANK:
+        tank_allowance(U, p, s)
     kf = U[p + P_KF]
     ex, ey, ez = rotate_t(U, r, kf * U[h + B_FE], kf * U[h + B_FE + 1], kf * U[h + B_FE + 2])
     U[row + R_FEEDBACK_ERROR] = fx + ex
@@ -574,6 +637,7 @@ def slave_message(U, port):
     for i in range(9):
         U[out + B_R + i] = U[tw + W_R + i]
     U[out + B_EPOCH] = U[s + S_EPOCH] if started else -1.0
+    U[out + M_SENT] = U[s + S_SENT] + tank_outgoing(U, s, U[p + P_RHO], U[p + P_HMAX]) if U[p + P_KIND] == TANK else 0.0
 
 
 @kernel
@@ -646,10 +710,27 @@ def slave_torque(U, port, xpos, xmat):
     U[f + 4] = ko * ey + do * (U[s + S_WSTAR + 1] - U[w + 1])
     U[f + 5] = ko * ez + do * (U[s + S_WSTAR + 2] - U[w + 2])
     fx, fy, fz = 0.0, 0.0, 0.0
+    dt = U[p + P_DT]
+    command = int(U[port + SIDE_SCRATCH])  # the network port's velocity (3), then the coupling torques (n)
+    fe = int(U[H_R_FE])
+    dissipated = 0.0
     if kind == WAVE:
         for i in range(3):
             U[f + i] = 0.0
         fx, fy, fz = wave_coupling(U, port, 0), wave_coupling(U, port, 1), wave_coupling(U, port, 2)
+    elif kind == TDPA:  # the admittance-type PC on the command p_d (MODELS.md 9.6)
+        for i in range(3):
+            U[command + i] = (U[s + S_PSTAR + i] - U[s + S_XD + i]) / dt
+        power = -(U[fe] * U[command] + U[fe + 1] * U[command + 1] + U[fe + 2] * U[command + 2])
+        pc = held_allowance(U, port) - (U[s + B_OUT] + dt * (-power if power < 0.0 else 0.0))
+        if power < 0.0 and pc < 0.0:
+            c = pc / (dt * squared_norm(U, fe, 3))
+            for i in range(3):
+                U[command + i] += c * U[fe + i]
+            dissipated = -pc / dt
+        kp, dp = U[p + P_KP], U[p + P_DP]
+        for i in range(3):
+            U[f + i] = kp * (U[s + S_XD + i] - U[tip + i]) + dp * (U[command + i] - U[tipv + i])
     else:
         kp, dp = U[p + P_KP], U[p + P_DP]
         for i in range(3):
@@ -691,20 +772,49 @@ def slave_torque(U, port, xpos, xmat):
     kj, bj = U[p + P_KJ], U[p + P_BJ]
     home = p + int(U[p + P_A_HOME])
     jaw = int(U[p + P_JAW_JOINT])
+    coupling = command + 3  # the OSC's torques on the tip chain (0 off it): what task_tank's tank pays for
     for j in range(n):
+        U[coupling + j] = 0.0
         if U[tw + W_CHAIN + j] != 0.0:
             total = 0.0
             for r in range(6):
                 total += U[jac + r * n + j] * U[f + r]
+            U[coupling + j] = total - U[y + j]
             U[tau + j] = U[g + j] + total - U[y + j]
         else:
             target = U[s + S_JAW] if j == jaw else U[home + j]
             U[tau + j] = U[g + j] + kj * (target - U[q + j]) - bj * U[dq + j]
-    if kind == WAVE:  # x_d(k+1) = x_d(k) + dt x_d'
-        b, c2b, dt = U[p + P_WB], U[p + P_SQRT_2B], U[p + P_DT]
+    if kind == TANK:  # the passivity layer: send, receive, then pay for tau_d . q' (MODELS.md 9.3, 9.6)
+        tank_exchange(U, s, U[p + P_RHO], U[p + P_HMAX], s + S_SENT, s + S_CREDITED, U[h + M_SENT])
+        asked = 0.0
+        for j in range(n):
+            asked += U[coupling + j] * U[dq + j]
+        scale = tank_scale(U[s + B_TANK], U[p + P_HMIN], dt * asked)
+        paid = 0.0
+        for j in range(n):
+            if U[tw + W_CHAIN + j] != 0.0:
+                U[coupling + j] = scale * U[coupling + j]
+                U[tau + j] = U[g + j] + U[coupling + j]
+                paid += U[coupling + j] * U[dq + j]
+        U[s + B_TANK] -= dt * paid
+        keep_book(U, port, dt, coupling, dq, n, 0.0)
+        tank_allowance(U, p, s)
+    elif kind == WAVE:  # x_d(k+1) = x_d(k) + dt x_d'; the book on the wave port (F_c,s, x_d')
+        b, c2b = U[p + P_WB], U[p + P_SQRT_2B]
+        U[command] = (c2b * U[h + F_WAVE] - fx) / b
+        U[command + 1] = (c2b * U[h + F_WAVE + 1] - fy) / b
+        U[command + 2] = (c2b * U[h + F_WAVE + 2] - fz) / b
+        U[coupling], U[coupling + 1], U[coupling + 2] = fx, fy, fz
+        keep_book(U, port, dt, coupling, command, 3, 0.0)
         U[s + S_XD] = U[s + S_XD] + dt * ((c2b * U[h + F_WAVE] - fx) / b)
         U[s + S_XD + 1] = U[s + S_XD + 1] + dt * ((c2b * U[h + F_WAVE + 1] - fy) / b)
         U[s + S_XD + 2] = U[s + S_XD + 2] + dt * ((c2b * U[h + F_WAVE + 2] - fz) / b)
+    elif kind == TDPA:  # the book on (F_e, v); p_d(k+1) = p_d(k) + dt v
+        keep_book(U, port, dt, fe, command, 3, dissipated)
+        for i in range(3):
+            U[s + S_XD + i] += dt * U[command + i]
+    else:  # task_pf, task_pp: the book on (F_e, v*)
+        keep_book(U, port, dt, fe, s + S_VSTAR, 3, 0.0)
     # the row: target, its orientation, the errors, the jaw, the RCM
     row = int(U[H_R_TASK])
     for i in range(3):
@@ -714,6 +824,12 @@ def slave_torque(U, port, xpos, xmat):
     U[row + R_HELD_CLUTCH] = U[h + F_CLUTCH]
     U[row + R_JAW] = U[s + S_JAW]
     U[row + R_RCM] = U[tw + W_DRIFT]
+
+
+@kernel
+def tank_allowance(U, p, s):
+    """MODELS.md 9.3's allowance: H_0 - H_min + E_in + R - S (the violation is then H_min - H)."""
+    U[s + B_ALLOWANCE] = U[p + P_H0] - U[p + P_HMIN] + U[s + B_IN] + U[s + S_CREDITED] - U[s + S_SENT]
 
 
 # == the hand on the handle ========================================================================

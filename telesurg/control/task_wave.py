@@ -16,6 +16,7 @@ LOGS_THETA_HAT = False
 ZERO_INITIAL_MESSAGE = True
 MIN_DELAY_STEPS = 1
 TASK_SPACE = True
+ENERGY_BOOK = True  # MODELS.md 9.6: the network ports, in the world frame at the tips
 KIND = task.WAVE
 
 Config = task.WaveGains

@@ -1,0 +1,178 @@
+"""The passivity laws on the task-space port (MODELS.md 9.6), re-derived from logged MTM-to-PSM runs.
+
+The master's tip velocity x_m' is MuJoCo's (mj_jacSite at the logged pose, times the logged q_m'); the
+held sample's send step comes from tests/spec_model.py's independent packet process; each packet's
+allowance is the sender's logged E_in one step before it was sent. Tolerances: forces to 1e-9 N (the
+same products in another order, on forces of a few N); energies to 1e-11 J (sums of ~1000 products of
+O(1e-3) J each, rounded at 1e-16).
+"""
+
+from __future__ import annotations
+
+import json
+
+import mujoco
+import numpy as np
+import pytest
+from spec_model import direction
+
+from telesurg.library import resolve
+from telesurg.mcaplog import read_pose_log, read_state_log
+from telesurg.model import build_plant
+from telesurg.runner import simulate
+from telesurg.scenario import ScenarioError, load_scenario
+
+CHANNEL = ["channel.forward_delay=0.02", "channel.backward_delay=0.03", 'channel.jitter="normal"',
+           "channel.jitter_scale=0.004", 'channel.loss="gilbert_elliott"', "channel.ge_good_to_bad=0.05",
+           "channel.ge_bad_to_good=0.3", "channel.seed=5"]
+PRESS = ["simulation.duration=1.5", "simulation.log_rate=1000", "teleop.force_scale=40"]  # an active network
+
+
+def run(tmp_path, law, *overrides, base="dvrk-palpation"):
+    s = load_scenario(resolve(base), [f'controller.law="{law}"', *PRESS, *overrides])
+    out = tmp_path / law
+    result = simulate(s, out, progress=False, scene=False)
+    assert result.status == "ok", result.message
+    return s, read_state_log(out), json.loads((out / "summary.json").read_text()), out
+
+
+def master_tip_velocity(s, out, log) -> np.ndarray:
+    """x_m'(k) = J_m(q(k)) q_m'(k), J from MuJoCo's mj_jacSite at the logged pose."""
+    plant = build_plant(s)
+    model, data = plant.model, mujoco.MjData(plant.model)
+    ids = plant.arm("master")
+    dofs = list(ids.structure.dofs)
+    poses = read_pose_log(out)
+    jacp, jacr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
+    velocity = np.zeros((log.t.size, 3))
+    for k in range(log.t.size):
+        data.qpos[:] = poses.qpos[k]
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        mujoco.mj_jacSite(model, data, jacp, jacr, ids.structure.tip_site)
+        velocity[k] = jacp[:, dofs] @ log["master.dq"][k]
+    return velocity
+
+
+def sent_energy(log, side, steps):
+    """E_in(k-1) of ``side`` for each send step k (0 for k = 0): what its packet k carries."""
+    e = log[f"energy.{side}_in"]
+    return np.where(steps > 0, e[np.maximum(steps - 1, 0)], 0.0)
+
+
+@pytest.mark.parametrize("force_scale,acts", [(40.0, "master"), (0.02, "slave")])
+def test_task_tdpa_controllers_re_derived(tmp_path, force_scale, acts):
+    """MODELS.md 9.6: the master's F_m = -k_f R^T F_e,held - beta x_m' with beta from its observer; the
+    slave's PC on v = (p* - p_d) / dt, whose book (F_e, v) is replayed from the logged target. A large
+    k_f makes the master's PC act (it would put out more than the slave took in); one below s the
+    slave's (the slave's output over the master's input is s / k_f: the hand's work, reflected that
+    weakly, cannot pay for pressing the tissue)."""
+    s, log, summary, out = run(tmp_path, "task_tdpa", *CHANNEL, f"teleop.force_scale={force_scale}")
+    dt, k_f = s.simulation.timestep, s.teleop.resolved_force_scale
+    fsrc, bsrc = direction(s, "forward").source(), direction(s, "backward").source()
+    xm = master_tip_velocity(s, out, log)
+    fe, fm = log["tissue_force"], log["task.feedback_force"]
+    allowance_m = sent_energy(log, "slave", bsrc)
+    allowance_s = sent_energy(log, "master", fsrc)
+    e_out = {"master": 0.0, "slave": 0.0}
+    e_in = {"master": 0.0, "slave": 0.0}
+    p_d = log["slave.tip"][0].copy()
+    acted = {"master": 0, "slave": 0}
+    for k in range(log.t.size):
+        # the master
+        force = -k_f * fe[bsrc[k]]
+        power = -force @ xm[k]
+        w = allowance_m[k] - (e_out["master"] + dt * max(-power, 0.0))
+        if power < 0 and w < 0:
+            force = force + w / (dt * (xm[k] @ xm[k])) * xm[k]
+            acted["master"] += 1
+        np.testing.assert_allclose(fm[k], force, rtol=0, atol=1e-9)
+        p = -fm[k] @ xm[k]
+        e_in["master"] += dt * max(p, 0.0)
+        e_out["master"] += dt * max(-p, 0.0)
+        assert log["energy.master_out"][k] == pytest.approx(e_out["master"], abs=1e-11)
+        assert e_out["master"] <= allowance_m[k] + 1e-15
+        # the slave
+        v = (log["task.target"][k] - p_d) / dt
+        power = -fe[k] @ v
+        w = allowance_s[k] - (e_out["slave"] + dt * max(-power, 0.0))
+        if power < 0 and w < 0:
+            v = v + w / (dt * (fe[k] @ fe[k])) * fe[k]
+            acted["slave"] += 1
+        p = -fe[k] @ v
+        e_in["slave"] += dt * max(p, 0.0)
+        e_out["slave"] += dt * max(-p, 0.0)
+        assert log["energy.slave_in"][k] == pytest.approx(e_in["slave"], abs=1e-11)
+        assert log["energy.slave_out"][k] == pytest.approx(e_out["slave"], abs=1e-11)
+        p_d = p_d + dt * v
+    assert acted[acts] > 0
+    for side in ("master", "slave"):
+        assert summary["passivity"]["violation"][side] <= 1e-15
+
+
+def test_task_pf_s_books_show_its_scaled_network_is_active_and_task_tdpa_makes_it_passive(tmp_path):
+    """With k_f = 40 and s = 0.2, task_pf's force-reflecting two-port gives out far more than it takes
+    in (k_f / s = 200); task_tdpa at the same gains never does."""
+    _, _, pf, _ = run(tmp_path, "task_pf", *CHANNEL)
+    _, _, tdpa, _ = run(tmp_path, "task_tdpa", *CHANNEL)
+    assert pf["passivity"]["violation"]["master"] > 0.01
+    assert max(tdpa["passivity"]["violation"].values()) <= 1e-15
+
+
+def test_task_tank_keeps_both_tanks_at_or_above_their_floor_and_scales_only_down(tmp_path):
+    """H >= H_min at every step on both sides; the master's F_m is task_pf's -k_f R^T F_e,held times a
+    factor in [0, 1] (the tank scales, never turns or grows it); the violation is H_min - min H <= 0."""
+    s, log, summary, _ = run(tmp_path, "task_tank", *CHANNEL, "controller.task_tank.tank_initial=0.05",
+                             "controller.task_tank.tank_max=0.1")
+    h_min = s.controller.task_tank.tank_min
+    for side in ("master", "slave"):
+        assert log[f"tank.{side}"].min() >= h_min - 1e-12
+        assert summary["passivity"]["violation"][side] <= 1e-12
+    bsrc = direction(s, "backward").source()
+    desired = -s.teleop.resolved_force_scale * log["tissue_force"][bsrc]
+    fm = log["task.feedback_force"]
+    scaled = 0
+    for k in range(log.t.size):
+        size = desired[k] @ desired[k]
+        if size < 1e-18:
+            assert np.abs(fm[k]).max() < 1e-12
+            continue
+        ratio = (fm[k] @ desired[k]) / size
+        assert -1e-12 <= ratio <= 1.0 + 1e-12
+        np.testing.assert_allclose(fm[k], ratio * desired[k], rtol=0, atol=1e-9)
+        scaled += ratio < 1.0 - 1e-9
+    assert scaled > 0  # the tank acted
+
+
+@pytest.mark.parametrize("law", ["task_tdpa", "task_tank"])
+def test_both_engines_agree_bit_for_bit(tmp_path, law):
+    from test_engines import WALL, messages
+
+    results = {}
+    for engine in ("native", "python"):
+        s = load_scenario(resolve("dvrk-palpation"), [f'controller.law="{law}"', *PRESS, *CHANNEL,
+                                                      "simulation.duration=0.6", f'simulation.engine="{engine}"'])
+        out = tmp_path / engine
+        simulate(s, out, progress=False, scene=False)
+        summary = json.loads((out / "summary.json").read_text())
+        results[engine] = (messages(out), {k: v for k, v in summary.items() if k not in WALL})
+    assert results["native"] == results["python"]
+
+
+def test_task_tank_levels_must_be_ordered():
+    with pytest.raises(ScenarioError, match="controller.task_tank: .* expected tank_min < tank_initial"):
+        load_scenario(resolve("dvrk-palpation"), ['controller.law="task_tank"',
+                                                  "controller.task_tank.tank_min=1.0"])
+
+
+@pytest.mark.parametrize("law", ["task_tdpa", "task_tank"])
+def test_passive_at_the_delay_and_force_scale_where_task_pf_tracks_worst(tmp_path, law):
+    """dvrk-palpation over 0.1 s each way with k_f = 40: task_pf's tracking degrades to ~4.6 mm RMS and
+    it puts out 16 J beyond its allowance; the passive laws stay within 1 mm and at rounding."""
+    args = ["channel.forward_delay=0.1", "channel.backward_delay=0.1", "teleop.force_scale=40"]
+    s = load_scenario(resolve("dvrk-palpation"), [f'controller.law="{law}"', *args])
+    simulate(s, tmp_path, progress=False, scene=False)
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["status"] == "ok"
+    assert summary["task"]["tracking_rms_mm"] < 1.0
+    assert max(summary["passivity"]["violation"].values()) <= 1e-12
