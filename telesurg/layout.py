@@ -69,7 +69,7 @@ R_STEP, R_T = 0, 1
 
 
 # -- the task-space port (telesurg.control.task; MODELS.md 8) ---------------------------------------
-TASK_MESSAGE = 26  # both directions' messages, padded to one width (field offsets: telesurg.control.task)
+TASK_MESSAGE = 33  # both directions' messages, padded to one width (field offsets: telesurg.control.task)
 TASK_ZERO_WAVE = 3  # the wave leads each message: before any wave arrives a receiver holds zeros there
 #: The task block of a task-space run's row, after the others: (field, width)
 TASK_ROW_FIELDS = (("target", 3), ("target_quaternion", 4), ("orientation_error", 1), ("feedback_force", 3),

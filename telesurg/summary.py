@@ -113,7 +113,7 @@ def run_summary(scenario, *, status: str, message: str, steps: int, wall_seconds
         **({"task": task} if task is not None else {}),
         **({"passivity": passivity} if passivity is not None else {}),
         **({"transparency": transparency} if transparency is not None else {}),
-        **({"mmt": _mmt(scenario, a)} if law == "mmt" else {}),
+        **({"mmt": _mmt(scenario, a)} if law in ("mmt", "task_mmt") else {}),
         "files": files,
     }
 

@@ -176,3 +176,53 @@ def test_passive_at_the_delay_and_force_scale_where_task_pf_tracks_worst(tmp_pat
     assert summary["status"] == "ok"
     assert summary["task"]["tracking_rms_mm"] < 1.0
     assert max(summary["passivity"]["violation"].values()) <= 1e-12
+
+
+# a stationary elastic tissue: no heart motion, no active force
+ELASTIC = ['tissue.model="elastic"', 'tissue.motion="sinusoid"', "tissue.surface_amplitude=0",
+           "tissue.active_amplitude=0"]
+
+
+def test_task_mmt_renders_the_held_model_at_the_master_s_mapped_pose(tmp_path):
+    """MODELS.md 9.6: F_m = k_f R^T (k (z_0 - z) - b z') n while z = (a_s + s R (p_m - a_m)) . n < z_0, the model
+    (k, b, z_0, n) the slave sent at the held step: its logged estimate one step before; and on a stationary
+    elastic tissue the estimate ends within 5% of the true stiffness."""
+    s, log, summary, out = run(tmp_path, "task_mmt", *CHANNEL, *ELASTIC, "teleop.force_scale=5",
+                               "simulation.duration=10.0")
+    k_f, scale = s.teleop.resolved_force_scale, s.teleop.scale
+    bsrc = direction(s, "backward").source()
+    xm = master_tip_velocity(s, out, log)
+    pm, ps0, pm0 = log["master.tip"], log["slave.tip"][0], log["master.tip"][0]
+    least = s.controller.task_mmt.min_samples
+    rendered = 0
+    for k in range(log.t.size):
+        j = bsrc[k] - 1  # the estimate through step s - 1 rides in packet s
+        expected = np.zeros(3)
+        if j >= 0 and log["mmt.samples"][j] >= least and log["mmt.stiffness"][j] > 0:
+            n_ = log["mmt.normal"][j]
+            z = (ps0 + scale * (pm[k] - pm0)) @ n_
+            if z < log["mmt.rest"][j]:
+                rate = scale * xm[k] @ n_
+                magnitude = log["mmt.stiffness"][j] * (log["mmt.rest"][j] - z) - log["mmt.damping"][j] * rate
+                expected = k_f * magnitude * n_
+                rendered += 1
+        np.testing.assert_allclose(log["task.feedback_force"][k], expected, rtol=0, atol=1e-9)
+    assert rendered > 100
+    m = summary["mmt"]
+    assert m["true_stiffness"] == s.tissue.elastic.stiffness and abs(m["stiffness_error"]) < 0.05
+
+
+def test_task_mmt_engines_agree_bit_for_bit(tmp_path):
+    from test_engines import WALL, messages
+
+    results = {}
+    for engine in ("native", "python"):
+        s = load_scenario(resolve("dvrk-palpation"), ['controller.law="task_mmt"', *PRESS, *CHANNEL, *ELASTIC,
+                                                      "controller.task_mmt.min_samples=5", "simulation.duration=2.5",
+                                                      f'simulation.engine="{engine}"'])
+        out = tmp_path / engine
+        simulate(s, out, progress=False, scene=False)
+        summary = json.loads((out / "summary.json").read_text())
+        results[engine] = (messages(out), {k: v for k, v in summary.items() if k not in WALL})
+    assert results["native"] == results["python"]
+    assert results["native"][1]["mmt"]["samples"] > 0

@@ -26,6 +26,7 @@ from telesurg.control.base import (
     Gravity,
     Packed,
     SideContext,
+    empty_book,
     gravity_compensation,
     gravity_theta,
     keep_book,
@@ -71,15 +72,18 @@ class Config:
 
 # Parameters: side, dt, lambda, F_c, min_samples, K (n), B (n), then theta_g
 SIDE, DT, FORGET, CONTACT, MIN_SAMPLES, JOINTS = range(6)
-# State after the energy book: theta (3), P (9, row-major), the normal's sum N (3), n (3), z_0, samples,
-# then the master's rendered force F_m (3). Both sides share the layout.
-THETA = BOOK
-COV = THETA + 3
-NSUM = COV + 9
-NORMAL = NSUM + 3
-REST = NORMAL + 3
-SAMPLES = REST + 1
-RENDERED = SAMPLES + 1
+# The estimator's block (task_mmt keeps the same): theta (3), P (9, row-major), the normal's sum N (3),
+# n (3), z_0, samples
+E_THETA, E_COV, E_NSUM, E_NORMAL, E_REST, E_SAMPLES = 0, 3, 12, 15, 18, 19
+ESTIMATOR = 20
+# State: the energy book, the estimator, then the master's rendered force F_m (3). Both sides share it.
+THETA = BOOK + E_THETA
+COV = BOOK + E_COV
+NSUM = BOOK + E_NSUM
+NORMAL = BOOK + E_NORMAL
+REST = BOOK + E_REST
+SAMPLES = BOOK + E_SAMPLES
+RENDERED = BOOK + ESTIMATOR
 STATE = RENDERED + 3
 #: The slave's entries summary.json reports: k, b, z_0 and the samples taken
 SUMMARY_STATE = (THETA, THETA + 1, REST, SAMPLES)
@@ -87,15 +91,20 @@ SUMMARY_STATE = (THETA, THETA + 1, REST, SAMPLES)
 M_VALID, M_K, M_B, M_REST, M_NORMAL = range(5)
 
 
+def initial_estimator(covariance: float) -> list[float]:
+    """theta(0) = 0, P(0) = p_0 I, no normal, no sample."""
+    block = [0.0] * ESTIMATOR
+    for i in range(3):
+        block[E_COV + 4 * i] = covariance
+    return block
+
+
 def pack(config: Config, side: SideContext) -> Packed:
     n = side.n
     params = [0.0 if side.side == "master" else 1.0, side.timestep, config.forgetting, config.contact_force,
               float(config.min_samples), *per_joint(config.stiffness, n), *per_joint(config.damping, n),
               *gravity_theta(config.gravity, side)]
-    state = [0.0] * STATE
-    for i in range(3):
-        state[COV + 4 * i] = config.covariance
-    return Packed(params, state)
+    return Packed(params, [*empty_book(), *initial_estimator(config.covariance), 0.0, 0.0, 0.0])
 
 
 def theta_logged(side: SideContext) -> int:
@@ -139,37 +148,37 @@ def message(U, port):
 
 
 @kernel
-def estimate(U, port, p, s):
-    """One RLS step on the contact sample of step k (MODELS.md 9.5), if in contact."""
+def estimate(U, port, e, lam, contact_force):
+    """One RLS step on the contact sample of step k (MODELS.md 9.5), if |F_e| > contact_force, on the
+    estimator block at U[e:] (E_* offsets), with forgetting factor lam."""
     dim, fe, tip, tipv = (int(U[port + SIDE_DIM]), int(U[port + SIDE_MEASURED]), int(U[port + SIDE_TIP]),
                           int(U[port + SIDE_TIPV]))
     size = 0.0
     for i in range(dim):
         size += U[fe + i] * U[fe + i]
-    if math.sqrt(size) <= U[p + CONTACT]:
+    if math.sqrt(size) <= contact_force:
         return
     total = 0.0
     for i in range(dim):
-        U[s + NSUM + i] -= U[fe + i]
-        total += U[s + NSUM + i] * U[s + NSUM + i]
+        U[e + E_NSUM + i] -= U[fe + i]
+        total += U[e + E_NSUM + i] * U[e + E_NSUM + i]
     total = math.sqrt(total)
     z, rate, f = 0.0, 0.0, 0.0
     for i in range(dim):
-        u = U[s + NSUM + i] / total
-        U[s + NORMAL + i] = u
+        u = U[e + E_NSUM + i] / total
+        U[e + E_NORMAL + i] = u
         z += U[tip + i] * u
         rate += U[tipv + i] * u
         f -= U[fe + i] * u
     phi0, phi1, phi2 = -z, -rate, 1.0
-    c = s + COV
+    c = e + E_COV
     # P phi, phi^T P phi
     pp0 = U[c] * phi0 + U[c + 1] * phi1 + U[c + 2] * phi2
     pp1 = U[c + 3] * phi0 + U[c + 4] * phi1 + U[c + 5] * phi2
     pp2 = U[c + 6] * phi0 + U[c + 7] * phi1 + U[c + 8] * phi2
-    lam = U[p + FORGET]
     denominator = lam + phi0 * pp0 + phi1 * pp1 + phi2 * pp2
     g0, g1, g2 = pp0 / denominator, pp1 / denominator, pp2 / denominator
-    t = s + THETA
+    t = e + E_THETA
     error = f - (phi0 * U[t] + phi1 * U[t + 1] + phi2 * U[t + 2])
     U[t] += g0 * error
     U[t + 1] += g1 * error
@@ -183,8 +192,8 @@ def estimate(U, port, p, s):
         U[c + 3 * a] = (U[c + 3 * a] - ga * r0) / lam
         U[c + 3 * a + 1] = (U[c + 3 * a + 1] - ga * r1) / lam
         U[c + 3 * a + 2] = (U[c + 3 * a + 2] - ga * r2) / lam
-    U[s + SAMPLES] += 1.0
-    U[s + REST] = U[t + 2] / U[t] if U[t] != 0.0 else 0.0
+    U[e + E_SAMPLES] += 1.0
+    U[e + E_REST] = U[t + 2] / U[t] if U[t] != 0.0 else 0.0
 
 
 @kernel
@@ -203,7 +212,7 @@ def torque(U, port, xpos, xmat):
             U[tau + j] = U[g + j] + U[force + j]
             dissipated += U[damping + j] * v * v
         keep_book(U, port, dt, force, dq, n, dissipated)
-        estimate(U, port, p, s)
+        estimate(U, port, s + BOOK, U[p + FORGET], U[p + CONTACT])
         return
     # the master: render the held model from its own state
     dim, tip, tipv = int(U[port + SIDE_DIM]), int(U[port + SIDE_TIP]), int(U[port + SIDE_TIPV])

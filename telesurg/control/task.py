@@ -41,6 +41,7 @@ from telesurg.control.base import (
     tank_outgoing,
     tank_scale,
 )
+from telesurg.control.mmt import E_NORMAL, E_REST, E_SAMPLES, E_THETA, ESTIMATOR, estimate, initial_estimator
 from telesurg.kernel import kernel
 from telesurg.layout import (
     B_ALLOWANCE,
@@ -73,7 +74,8 @@ from telesurg.layout import (
 from telesurg.linalg import cholesky, cholesky_solve
 from telesurg.operator.waypoints import target as waypoint_target
 
-PF, PP, WAVE, TDPA, TANK = 0.0, 1.0, 2.0, 3.0, 4.0  # TDPA, TANK: force reflection under a PC or a tank
+PF, PP, WAVE, TDPA, TANK, MMT = 0.0, 1.0, 2.0, 3.0, 4.0, 5.0  # TDPA, TANK: force reflection under a PC or
+# a tank; MMT: the master renders the slave's model of the tissue (MODELS.md 9.6)
 
 # -- the messages (both directions padded to MESSAGE) -----------------------------------------------
 # master -> slave: the wave u_m (task_wave, else 0), p_m, R_m (row-major), v_m, w_m, c(k), grip angle
@@ -81,6 +83,7 @@ F_WAVE, F_P, F_R, F_V, F_W, F_CLUTCH, F_GRIP = 0, 3, 6, 15, 18, 21, 22
 # slave -> master: the wave v_s, p_s, R_s, F_e, the anchors a_s and a_m, the slave's release epoch
 B_WAVE, B_P, B_R, B_FE, B_AS, B_AM, B_EPOCH = 0, 3, 6, 15, 18, 21, 24
 M_SENT = 25  # both directions: task_tank's cumulative energy sent S (MODELS.md 9.6), else 0
+M_MODEL = 26  # slave -> master, task_mmt: [valid, k, b, z_0, n (3)] (MODELS.md 9.6), else 0
 MESSAGE, ZERO_WAVE = TASK_MESSAGE, TASK_ZERO_WAVE
 
 # -- a side's task workspace (U[port + SIDE_TASK]) --------------------------------------------------
@@ -134,15 +137,17 @@ WJ, WM, WMAP, WX, WA, WF, WY, WG = range(8)
 P_REG = 7  # R, 9 row-major
 (P_KP, P_DP, P_KO, P_DO, P_MU, P_BN, P_KJ, P_BJ, P_BM, P_KG, P_BG, P_KM, P_BC, P_WB, P_WKP, P_WKD, P_SQRT_2B,
  P_SQRT_2_OVER_B, P_GRIPPER_SCALE, P_GRIP_JOINT, P_JAW_JOINT, P_KR, P_BR,
- P_A_HOME, P_A_CLUTCH, P_A_GRIP, P_A_ROT, P_A_THETA, P_VTH, P_H0, P_HMIN, P_HMAX, P_RHO) = range(16, 49)
-FIXED = 49
+ P_A_HOME, P_A_CLUTCH, P_A_GRIP, P_A_ROT, P_A_THETA, P_VTH, P_H0, P_HMIN, P_HMAX, P_RHO, P_FORGET, P_CONTACT,
+ P_MIN_SAMPLES) = range(16, 52)
+FIXED = 52
 
 # -- state (one layout for both sides), after the energy book (MODELS.md 9.1, 9.6) -------------------
 (S_STARTED, S_AM, S_AS, S_RALIGN, S_PSTAR, S_RSTAR, S_VSTAR, S_WSTAR, S_CPREV, S_EPOCH, S_XD, S_JAW, S_RM0,
  S_PRESSES, S_LIVE_CLUTCH, S_SENT, S_CREDITED) = (BOOK + v for v in (0, 1, 4, 7, 16, 19, 28, 31, 34, 35, 36, 39,
                                                                   40, 49, 50, 51, 52))
-STATE = BOOK + 53  # S_LIVE_CLUTCH: the pedal as a person presses it live (telesurg.teleop; the python engine
-# writes it); S_XD: task_wave's x_d, task_tdpa's command p_d; S_SENT, S_CREDITED: task_tank's S and R
+S_ESTIMATOR = BOOK + 53  # task_mmt's estimator block (telesurg.control.mmt's E_* layout)
+STATE = S_ESTIMATOR + ESTIMATOR  # S_LIVE_CLUTCH: the pedal as a person presses it live (telesurg.teleop; the python
+# engine writes it); S_XD: task_wave's x_d, task_tdpa's command p_d; S_SENT, S_CREDITED: task_tank's S and R
 
 # -- the row's task block (U[H_R_TASK] + ...) ----------------------------------------------------
 (R_TARGET, R_TARGET_QUAT, R_ORIENTATION, R_FEEDBACK, R_FEEDBACK_ERROR, R_CLUTCH, R_HELD_CLUTCH, R_JAW,
@@ -196,6 +201,14 @@ class TDPAGains(SlaveGains):
 
 
 @dataclass(frozen=True)
+class MMTGains(SlaveGains):
+    forgetting: float = spec(0.999, "", gt=0.0, le=1.0, doc="task_mmt: lambda, the RLS forgetting factor")
+    covariance: float = spec(1e4, "", gt=0.0, doc="task_mmt: p_0, the estimator's P(0) = p_0 I")
+    contact_force: float = spec(0.05, "N", ge=0.0, doc="task_mmt: F_c, a sample is taken while |F_e| > F_c")
+    min_samples: int = spec(20, "", ge=1, doc="task_mmt: contact samples before the master renders the model")
+
+
+@dataclass(frozen=True)
 class TankGains(SlaveGains):
     tank_initial: float = spec(0.5, "J", gt=0.0, doc="task_tank: H_0, each tank at t = 0")
     tank_min: float = spec(0.01, "J", ge=0.0, doc="task_tank: H_min, below which no desired output takes a tank")
@@ -237,6 +250,10 @@ def pack(kind: float, config: SlaveGains, side: SideContext) -> Packed:
     state = [0.0] * STATE
     if isinstance(config, TDPAGains):
         params[P_VTH] = config.velocity_threshold
+    if isinstance(config, MMTGains):
+        params[P_FORGET], params[P_CONTACT] = config.forgetting, config.contact_force
+        params[P_MIN_SAMPLES] = float(config.min_samples)
+        state[S_ESTIMATOR:S_ESTIMATOR + ESTIMATOR] = initial_estimator(config.covariance)
     if isinstance(config, TankGains):
         params[P_H0], params[P_HMIN] = config.tank_initial, config.tank_min
         params[P_HMAX], params[P_RHO] = config.tank_max, config.transfer
@@ -493,6 +510,9 @@ def master_torque(U, port, xpos, xmat, t):
         if kind == PF or kind == TDPA or kind == TANK:
             kf = U[p + P_KF]
             fx, fy, fz = rotate_t(U, r, -kf * U[h + B_FE], -kf * U[h + B_FE + 1], -kf * U[h + B_FE + 2])
+        elif kind == MMT:
+            if U[h + M_MODEL] != 0.0 and U[h + B_EPOCH] == U[s + S_EPOCH]:
+                fx, fy, fz = rendered_model(U, p, s, h, tip, tipv)
         elif kind == PP:
             if U[h + B_EPOCH] == U[s + S_EPOCH]:
                 scale = U[p + P_SCALE]
@@ -638,6 +658,15 @@ def slave_message(U, port):
         U[out + B_R + i] = U[tw + W_R + i]
     U[out + B_EPOCH] = U[s + S_EPOCH] if started else -1.0
     U[out + M_SENT] = U[s + S_SENT] + tank_outgoing(U, s, U[p + P_RHO], U[p + P_HMAX]) if U[p + P_KIND] == TANK else 0.0
+    e = s + S_ESTIMATOR
+    mmt = U[p + P_KIND] == MMT
+    k = U[e + E_THETA] if mmt else 0.0
+    U[out + M_MODEL] = 1.0 if mmt and U[e + E_SAMPLES] >= U[p + P_MIN_SAMPLES] and k > 0.0 else 0.0
+    U[out + M_MODEL + 1] = k
+    U[out + M_MODEL + 2] = U[e + E_THETA + 1] if mmt else 0.0
+    U[out + M_MODEL + 3] = U[e + E_REST] if mmt else 0.0
+    for i in range(3):
+        U[out + M_MODEL + 4 + i] = U[e + E_NORMAL + i] if mmt else 0.0
 
 
 @kernel
@@ -813,8 +842,10 @@ def slave_torque(U, port, xpos, xmat):
         keep_book(U, port, dt, fe, command, 3, dissipated)
         for i in range(3):
             U[s + S_XD + i] += dt * U[command + i]
-    else:  # task_pf, task_pp: the book on (F_e, v*)
+    else:  # task_pf, task_pp, task_mmt: the book on (F_e, v*)
         keep_book(U, port, dt, fe, s + S_VSTAR, 3, 0.0)
+        if kind == MMT:
+            estimate(U, port, s + S_ESTIMATOR, U[p + P_FORGET], U[p + P_CONTACT])
     # the row: target, its orientation, the errors, the jaw, the RCM
     row = int(U[H_R_TASK])
     for i in range(3):
@@ -824,6 +855,25 @@ def slave_torque(U, port, xpos, xmat):
     U[row + R_HELD_CLUTCH] = U[h + F_CLUTCH]
     U[row + R_JAW] = U[s + S_JAW]
     U[row + R_RCM] = U[tw + W_DRIFT]
+
+
+@kernel
+def rendered_model(U, p, s, h, tip, tipv):
+    """task_mmt's F_m (MODELS.md 9.6): the held model at the master's own pose mapped into the slave's
+    space, p^ = a_s + s R (p_m - a_m), v^ = s R x_m'; F_s = (k (z_0 - z) - b z') n while z = p^ . n < z_0,
+    and F_m = k_f R^T F_s."""
+    scale, r = U[p + P_SCALE], p + P_REG
+    dx, dy, dz = rotate(U, r, scale * (U[tip] - U[h + B_AM]), scale * (U[tip + 1] - U[h + B_AM + 1]),
+                        scale * (U[tip + 2] - U[h + B_AM + 2]))
+    vx, vy, vz = rotate(U, r, scale * U[tipv], scale * U[tipv + 1], scale * U[tipv + 2])
+    nx, ny, nz = U[h + M_MODEL + 4], U[h + M_MODEL + 5], U[h + M_MODEL + 6]
+    z = (U[h + B_AS] + dx) * nx + (U[h + B_AS + 1] + dy) * ny + (U[h + B_AS + 2] + dz) * nz
+    rest = U[h + M_MODEL + 3]
+    if z >= rest:
+        return 0.0, 0.0, 0.0
+    magnitude = U[h + M_MODEL + 1] * (rest - z) - U[h + M_MODEL + 2] * (vx * nx + vy * ny + vz * nz)
+    kf = U[p + P_KF]
+    return rotate_t(U, r, kf * magnitude * nx, kf * magnitude * ny, kf * magnitude * nz)
 
 
 @kernel
