@@ -626,14 +626,15 @@ def _check_passivity_laws(s: Scenario) -> None:
             raise ScenarioError(f"controller.{c.law}: tank_min = {e.tank_min!r}, tank_initial = "
                                 f"{e.tank_initial!r}, tank_max = {e.tank_max!r}: expected tank_min < tank_initial "
                                 "<= tank_max (J)")
-    if c.law == "four_channel" and c.four_channel.transparent:
+    if c.law in ("four_channel", "task_four_channel") and getattr(c, c.law).transparent:
         from telesurg.control.four_channel import DERIVED
 
-        given = [name for name in DERIVED if getattr(c.four_channel, name) is not None]
+        table = getattr(c, c.law)
+        given = [name for name in DERIVED if getattr(table, name) is not None]
         if given:
-            raise ScenarioError(f"controller.four_channel.{given[0]} = {shown(getattr(c.four_channel, given[0]))}: "
+            raise ScenarioError(f"controller.{c.law}.{given[0]} = {shown(getattr(table, given[0]))}: "
                                 "transparent = true derives C_1..C_4 from Lawrence's conditions; set "
-                                "controller.four_channel.transparent = false to give them yourself")
+                                f"controller.{c.law}.transparent = false to give them yourself")
 
 
 def _check_task_space(s: Scenario, arms: dict[str, _ArmChoice]) -> None:

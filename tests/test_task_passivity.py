@@ -226,3 +226,84 @@ def test_task_mmt_engines_agree_bit_for_bit(tmp_path):
         results[engine] = (messages(out), {k: v for k, v in summary.items() if k not in WALL})
     assert results["native"] == results["python"]
     assert results["native"][1]["mmt"]["samples"] > 0
+
+
+def slave_tip_velocity(s, out, log) -> np.ndarray:
+    plant = build_plant(s)
+    model, data = plant.model, mujoco.MjData(plant.model)
+    ids = plant.arm("slave")
+    dofs = list(ids.structure.dofs)
+    poses = read_pose_log(out)
+    jacp, jacr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
+    velocity = np.zeros((log.t.size, 3))
+    for k in range(log.t.size):
+        data.qpos[:] = poses.qpos[k]
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        mujoco.mj_jacSite(model, data, jacp, jacr, ids.structure.tip_site)
+        velocity[k] = jacp[:, dofs] @ log["slave.dq"][k]
+    return velocity
+
+
+def test_task_four_channel_master_renders_lawrence_s_channels(tmp_path):
+    """MODELS.md 9.6: F_m = k_f R^T F~, F~ = -C_m(x^_m, v^_m) - C_4(x_s, v_s)_held + C_6 F^_h - C_2 F_e,held with
+    the transparent channels, the master's own state mapped into the slave's space; 0 until the slave's
+    anchors arrive."""
+    c5, c6 = -0.3, 0.4
+    s, log, summary, out = run(tmp_path, "task_four_channel", *CHANNEL, *ELASTIC, "teleop.force_scale=5",
+                               f"controller.task_four_channel.c5={c5}", f"controller.task_four_channel.c6={c6}",
+                               "controller.task_four_channel.nominal_damping=3")
+    g = s.controller.task_four_channel
+    k_f, scale = s.teleop.resolved_force_scale, s.teleop.scale
+    cmv, cmp_, b = g.cm_velocity, g.cm_position, g.nominal_damping
+    c4v, c4p, c2 = -(b + cmv), -cmp_, 1 + c6
+    bsrc = direction(s, "backward").source()
+    xm, vs = master_tip_velocity(s, out, log), slave_tip_velocity(s, out, log)
+    pm, ps = log["master.tip"], log["slave.tip"]
+    for k in range(log.t.size):
+        j = bsrc[k]
+        expected = np.zeros(3)
+        if j > 0:  # the slave's step-0 message has no anchors yet (epoch -1)
+            x_hat = ps[0] + scale * (pm[k] - pm[0])
+            f = (-(cmv * scale * xm[k] + cmp_ * x_hat) - (c4v * vs[j] + c4p * ps[j])
+                 + c6 * log["operator_force"][k] / k_f - c2 * log["tissue_force"][j])
+            expected = k_f * f
+        np.testing.assert_allclose(log["task.feedback_force"][k], expected, rtol=0, atol=1e-9)
+    assert np.abs(log["task.feedback_force"]).max() > 0.1
+
+
+def transparency(s, log) -> float:
+    """RMS |F_h - k_f R^T F_e| / RMS |k_f R^T F_e| in contact (R = I here)."""
+    fh, fe = log["operator_force"], s.teleop.resolved_force_scale * log["tissue_force"]
+    c = log["in_contact"] > 0
+    return float(np.sqrt(np.mean(np.sum((fh[c] - fe[c]) ** 2, 1)) / np.mean(np.sum(fe[c] ** 2, 1))))
+
+
+def test_task_four_channel_is_transparent_without_delay_and_loses_it_under_delay(tmp_path):
+    """dvrk-palpation's press on a stationary elastic tissue: the hand holds k_f R^T F_e within 5% without
+    delay (2.1% measured; task_pf: 3.4%), and the same law under 0.2 s each way is several times worse
+    (27.7% measured)."""
+    errors = {}
+    for delay in (0.0, 0.2):
+        s = load_scenario(resolve("dvrk-palpation"), ['controller.law="task_four_channel"', *ELASTIC,
+                                                      f"channel.forward_delay={delay}",
+                                                      f"channel.backward_delay={delay}"])
+        simulate(s, tmp_path / str(delay), progress=False, scene=False)
+        errors[delay] = transparency(s, read_state_log(tmp_path / str(delay)))
+    assert errors[0.0] < 0.05
+    assert errors[0.2] > 4 * errors[0.0]
+
+
+def test_task_four_channel_engines_agree_bit_for_bit(tmp_path):
+    from test_engines import WALL, messages
+
+    results = {}
+    for engine in ("native", "python"):
+        s = load_scenario(resolve("dvrk-palpation"), ['controller.law="task_four_channel"', *PRESS, *CHANNEL,
+                                                      "controller.task_four_channel.c5=-0.2",
+                                                      "simulation.duration=0.8", f'simulation.engine="{engine}"'])
+        out = tmp_path / engine
+        simulate(s, out, progress=False, scene=False)
+        summary = json.loads((out / "summary.json").read_text())
+        results[engine] = (messages(out), {k: v for k, v in summary.items() if k not in WALL})
+    assert results["native"] == results["python"]

@@ -58,6 +58,7 @@ from telesurg.layout import (
     SIDE_HELD,
     SIDE_LAW_P,
     SIDE_LAW_S,
+    SIDE_MEASURED,
     SIDE_N,
     SIDE_OUT,
     SIDE_Q,
@@ -74,8 +75,9 @@ from telesurg.layout import (
 from telesurg.linalg import cholesky, cholesky_solve
 from telesurg.operator.waypoints import target as waypoint_target
 
-PF, PP, WAVE, TDPA, TANK, MMT = 0.0, 1.0, 2.0, 3.0, 4.0, 5.0  # TDPA, TANK: force reflection under a PC or
-# a tank; MMT: the master renders the slave's model of the tissue (MODELS.md 9.6)
+PF, PP, WAVE, TDPA, TANK, MMT, FOUR = 0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0  # TDPA, TANK: force reflection under
+# a PC or a tank; MMT: the master renders the slave's model of the tissue; FOUR: Lawrence's four channels
+# (MODELS.md 9.6)
 
 # -- the messages (both directions padded to MESSAGE) -----------------------------------------------
 # master -> slave: the wave u_m (task_wave, else 0), p_m, R_m (row-major), v_m, w_m, c(k), grip angle
@@ -84,6 +86,7 @@ F_WAVE, F_P, F_R, F_V, F_W, F_CLUTCH, F_GRIP = 0, 3, 6, 15, 18, 21, 22
 B_WAVE, B_P, B_R, B_FE, B_AS, B_AM, B_EPOCH = 0, 3, 6, 15, 18, 21, 24
 M_SENT = 25  # both directions: task_tank's cumulative energy sent S (MODELS.md 9.6), else 0
 M_MODEL = 26  # slave -> master, task_mmt: [valid, k, b, z_0, n (3)] (MODELS.md 9.6), else 0
+M_HAND = M_VELOCITY = 26  # task_four_channel: the master's F_h (3), the slave's tip velocity (3)
 MESSAGE, ZERO_WAVE = TASK_MESSAGE, TASK_ZERO_WAVE
 
 # -- a side's task workspace (U[port + SIDE_TASK]) --------------------------------------------------
@@ -138,8 +141,8 @@ P_REG = 7  # R, 9 row-major
 (P_KP, P_DP, P_KO, P_DO, P_MU, P_BN, P_KJ, P_BJ, P_BM, P_KG, P_BG, P_KM, P_BC, P_WB, P_WKP, P_WKD, P_SQRT_2B,
  P_SQRT_2_OVER_B, P_GRIPPER_SCALE, P_GRIP_JOINT, P_JAW_JOINT, P_KR, P_BR,
  P_A_HOME, P_A_CLUTCH, P_A_GRIP, P_A_ROT, P_A_THETA, P_VTH, P_H0, P_HMIN, P_HMAX, P_RHO, P_FORGET, P_CONTACT,
- P_MIN_SAMPLES) = range(16, 52)
-FIXED = 52
+ P_MIN_SAMPLES, P_CMV, P_CMP, P_CSV, P_CSP, P_C1V, P_C1P, P_C4V, P_C4P, P_C2, P_C3, P_C5, P_C6) = range(16, 64)
+FIXED = 64
 
 # -- state (one layout for both sides), after the energy book (MODELS.md 9.1, 9.6) -------------------
 (S_STARTED, S_AM, S_AS, S_RALIGN, S_PSTAR, S_RSTAR, S_VSTAR, S_WSTAR, S_CPREV, S_EPOCH, S_XD, S_JAW, S_RM0,
@@ -209,6 +212,24 @@ class MMTGains(SlaveGains):
 
 
 @dataclass(frozen=True)
+class FourChannelGains(SlaveGains):
+    cm_velocity: float = spec(20.0, "N s/m", doc="task_four_channel: Cm_v, the master's local gain on v^_m")
+    cm_position: float = spec(200.0, "N/m", doc="task_four_channel: Cm_p, on x^_m")
+    cs_velocity: float = spec(20.0, "N s/m", doc="task_four_channel: Cs_v, the slave's local gain on v_s")
+    cs_position: float = spec(200.0, "N/m", doc="task_four_channel: Cs_p, on x_s")
+    c5: float = spec(0.0, "", doc="task_four_channel: C_5, the slave's local force feedback (on F_e)")
+    c6: float = spec(0.0, "", doc="task_four_channel: C_6, the master's local force feedback (on F^_h)")
+    transparent: bool = spec(True, doc="task_four_channel: derive C_1..C_4 from Lawrence's conditions")
+    nominal_damping: float = spec(0.0, "N s/m", ge=0.0, doc="task_four_channel: b, the nominal Z per axis")
+    c1_velocity: float | None = spec(None, "N s/m", doc="C1_v (transparent = false; unset: 0)")
+    c1_position: float | None = spec(None, "N/m", doc="C1_p (transparent = false; unset: 0)")
+    c4_velocity: float | None = spec(None, "N s/m", doc="C4_v (transparent = false; unset: 0)")
+    c4_position: float | None = spec(None, "N/m", doc="C4_p (transparent = false; unset: 0)")
+    c2: float | None = spec(None, "", doc="C_2 (transparent = false; unset: 0)")
+    c3: float | None = spec(None, "", doc="C_3 (transparent = false; unset: 0)")
+
+
+@dataclass(frozen=True)
 class TankGains(SlaveGains):
     tank_initial: float = spec(0.5, "J", gt=0.0, doc="task_tank: H_0, each tank at t = 0")
     tank_min: float = spec(0.01, "J", ge=0.0, doc="task_tank: H_min, below which no desired output takes a tank")
@@ -254,6 +275,14 @@ def pack(kind: float, config: SlaveGains, side: SideContext) -> Packed:
         params[P_FORGET], params[P_CONTACT] = config.forgetting, config.contact_force
         params[P_MIN_SAMPLES] = float(config.min_samples)
         state[S_ESTIMATOR:S_ESTIMATOR + ESTIMATOR] = initial_estimator(config.covariance)
+    if isinstance(config, FourChannelGains):
+        from telesurg.control.four_channel import channels
+
+        c = {name: values[0] for name, values in channels(config, 1).items()}
+        (params[P_CMV], params[P_CMP], params[P_CSV], params[P_CSP], params[P_C1V], params[P_C1P], params[P_C4V],
+         params[P_C4P], params[P_C2], params[P_C3], params[P_C5], params[P_C6]) = (
+            c["cm_velocity"], c["cm_position"], c["cs_velocity"], c["cs_position"], c["c1_velocity"],
+            c["c1_position"], c["c4_velocity"], c["c4_position"], c["c2"], c["c3"], c["c5"], c["c6"])
     if isinstance(config, TankGains):
         params[P_H0], params[P_HMIN] = config.tank_initial, config.tank_min
         params[P_HMAX], params[P_RHO] = config.tank_max, config.transfer
@@ -480,6 +509,10 @@ def master_message(U, port, t):
         U[out + i] = 0.0
     if U[p + P_KIND] == TANK:
         U[out + M_SENT] = U[s + S_SENT] + tank_outgoing(U, s, U[p + P_RHO], U[p + P_HMAX])
+    if U[p + P_KIND] == FOUR:
+        hand = int(U[port + SIDE_MEASURED])
+        for i in range(3):
+            U[out + M_HAND + i] = U[hand + i]
 
 
 @kernel
@@ -513,6 +546,9 @@ def master_torque(U, port, xpos, xmat, t):
         elif kind == MMT:
             if U[h + M_MODEL] != 0.0 and U[h + B_EPOCH] == U[s + S_EPOCH]:
                 fx, fy, fz = rendered_model(U, p, s, h, tip, tipv)
+        elif kind == FOUR:
+            if U[h + B_EPOCH] == U[s + S_EPOCH]:
+                fx, fy, fz = master_channels(U, port, p, h, tip, tipv)
         elif kind == PP:
             if U[h + B_EPOCH] == U[s + S_EPOCH]:
                 scale = U[p + P_SCALE]
@@ -667,6 +703,10 @@ def slave_message(U, port):
     U[out + M_MODEL + 3] = U[e + E_REST] if mmt else 0.0
     for i in range(3):
         U[out + M_MODEL + 4 + i] = U[e + E_NORMAL + i] if mmt else 0.0
+    if U[p + P_KIND] == FOUR:
+        tipv = int(U[port + SIDE_TIPV])
+        for i in range(3):
+            U[out + M_VELOCITY + i] = U[tipv + i]
 
 
 @kernel
@@ -747,6 +787,12 @@ def slave_torque(U, port, xpos, xmat):
         for i in range(3):
             U[f + i] = 0.0
         fx, fy, fz = wave_coupling(U, port, 0), wave_coupling(U, port, 1), wave_coupling(U, port, 2)
+    elif kind == FOUR:  # force-level channels on the translation; the OSC asks no translational acceleration
+        for i in range(3):
+            U[f + i] = 0.0
+        fx = slave_channels(U, p, s, h, tip, tipv, fe, 0)
+        fy = slave_channels(U, p, s, h, tip, tipv, fe, 1)
+        fz = slave_channels(U, p, s, h, tip, tipv, fe, 2)
     elif kind == TDPA:  # the admittance-type PC on the command p_d (MODELS.md 9.6)
         for i in range(3):
             U[command + i] = (U[s + S_PSTAR + i] - U[s + S_XD + i]) / dt
@@ -842,6 +888,9 @@ def slave_torque(U, port, xpos, xmat):
         keep_book(U, port, dt, fe, command, 3, dissipated)
         for i in range(3):
             U[s + S_XD + i] += dt * U[command + i]
+    elif kind == FOUR:  # the book on (F_cs, v_s)
+        U[command], U[command + 1], U[command + 2] = fx, fy, fz
+        keep_book(U, port, dt, command, tipv, 3, 0.0)
     else:  # task_pf, task_pp, task_mmt: the book on (F_e, v*)
         keep_book(U, port, dt, fe, s + S_VSTAR, 3, 0.0)
         if kind == MMT:
@@ -874,6 +923,40 @@ def rendered_model(U, p, s, h, tip, tipv):
     magnitude = U[h + M_MODEL + 1] * (rest - z) - U[h + M_MODEL + 2] * (vx * nx + vy * ny + vz * nz)
     kf = U[p + P_KF]
     return rotate_t(U, r, kf * magnitude * nx, kf * magnitude * ny, kf * magnitude * nz)
+
+
+@kernel
+def master_channels(U, port, p, h, tip, tipv):
+    """task_four_channel's F_m = k_f R^T F~ (MODELS.md 9.6): the master's pose, velocity and hand force in
+    the slave's space against the held slave sample."""
+    scale, r, kf = U[p + P_SCALE], p + P_REG, U[p + P_KF]
+    dx, dy, dz = rotate(U, r, scale * (U[tip] - U[h + B_AM]), scale * (U[tip + 1] - U[h + B_AM + 1]),
+                        scale * (U[tip + 2] - U[h + B_AM + 2]))
+    vx, vy, vz = rotate(U, r, scale * U[tipv], scale * U[tipv + 1], scale * U[tipv + 2])
+    hand = int(U[port + SIDE_MEASURED])
+    hx, hy, hz = rotate(U, r, U[hand] / kf, U[hand + 1] / kf, U[hand + 2] / kf)
+    cmv, cmp_, c4v, c4p, c2, c6 = U[p + P_CMV], U[p + P_CMP], U[p + P_C4V], U[p + P_C4P], U[p + P_C2], U[p + P_C6]
+    own = (U[h + B_AS] + dx, U[h + B_AS + 1] + dy, U[h + B_AS + 2] + dz)
+    rate = (vx, vy, vz)
+    force = (hx, hy, hz)
+    f0 = (-(cmv * rate[0] + cmp_ * own[0]) - (c4v * U[h + M_VELOCITY] + c4p * U[h + B_P])
+          + c6 * force[0] - c2 * U[h + B_FE])
+    f1 = (-(cmv * rate[1] + cmp_ * own[1]) - (c4v * U[h + M_VELOCITY + 1] + c4p * U[h + B_P + 1])
+          + c6 * force[1] - c2 * U[h + B_FE + 1])
+    f2 = (-(cmv * rate[2] + cmp_ * own[2]) - (c4v * U[h + M_VELOCITY + 2] + c4p * U[h + B_P + 2])
+          + c6 * force[2] - c2 * U[h + B_FE + 2])
+    return rotate_t(U, r, kf * f0, kf * f1, kf * f2)
+
+
+@kernel
+def slave_channels(U, p, s, h, tip, tipv, fe, axis):
+    """task_four_channel's F_cs on one axis (N, MODELS.md 9.6)."""
+    r, kf = p + P_REG, U[p + P_KF]
+    row = r + 3 * axis
+    hand = (U[row] * U[h + M_HAND] + U[row + 1] * U[h + M_HAND + 1] + U[row + 2] * U[h + M_HAND + 2]) / kf
+    return (-(U[p + P_CSV] * U[tipv + axis] + U[p + P_CSP] * U[tip + axis])
+            + (U[p + P_C1V] * U[s + S_VSTAR + axis] + U[p + P_C1P] * U[s + S_PSTAR + axis])
+            + U[p + P_C3] * hand - U[p + P_C5] * U[fe + axis])
 
 
 @kernel
