@@ -575,7 +575,7 @@ def _energy(log: StateLog, title: str):
         _outside_legend(ax)
     if tanks:
         ax = axes[2]
-        config = s.controller.energy_tank
+        config = getattr(s.controller, s.controller.law)  # energy_tank or task_tank
         for side, color, style in (("master", MASTER, "-"), ("slave", SLAVE, "--")):
             symbol = "H_m" if side == "master" else "H_s"
             ax.plot(log.t, np.asarray(log[f"tank.{side}"]).reshape(-1), color=color, linestyle=style,
@@ -605,7 +605,8 @@ def _mmt_estimate(log: StateLog, title: str):
     k = np.asarray(log["mmt.stiffness"], dtype=float).reshape(-1)
     b = np.asarray(log["mmt.damping"], dtype=float).reshape(-1)
     samples = np.asarray(log["mmt.samples"], dtype=float).reshape(-1)
-    least = s.controller.mmt.min_samples
+    config = getattr(s.controller, s.controller.law)  # mmt or task_mmt
+    least = config.min_samples
     valid = (samples >= least) & (k > 0.0)
     start = float(log.t[int(np.argmax(valid))]) if valid.any() else None
     fig, axes = plt.subplots(3, 1, figsize=(FIGURE_SIZE[0], 6.2), sharex=True, layout="constrained")
@@ -634,7 +635,7 @@ def _mmt_estimate(log: StateLog, title: str):
     ax.set_ylabel("samples (physics steps)")
     valid_text = f"valid from t = {start:.3g} s" if start is not None else "never valid"
     ax.set_title(f"estimator: {int(samples[-1]) if samples.size else 0:,} samples in contact "
-                 f"(|F_e| > {s.controller.mmt.contact_force:g} N), {valid_text}", loc="left", fontsize=9)
+                 f"(|F_e| > {config.contact_force:g} N), {valid_text}", loc="left", fontsize=9)
     _outside_legend(ax)
     axes[-1].set_xlabel("time (s)")
     fig.suptitle(f"{title}, {s.tissue.model} tissue (MODELS.md 9.5)")

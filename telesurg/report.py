@@ -446,7 +446,7 @@ def passivity_metrics(log: StateLog) -> dict:
               for side in ("master", "slave") for name in ("in", "out", "dissipated")}
     out = {"violation": {"master": None, "slave": None}, "allowance": None, "energy": energy}
     if has_tanks(log):
-        tank_min = log.scenario().controller.energy_tank.tank_min
+        tank_min = getattr(log.scenario().controller, log.scenario().controller.law).tank_min
         tanks = {side: np.asarray(log[f"tank.{side}"], dtype=float).reshape(-1) for side in ("master", "slave")}
         out["violation"] = {side: float(tank_min - h.min()) for side, h in tanks.items()}
         out["tank"] = {side: float(h[-1]) for side, h in tanks.items()}
@@ -620,9 +620,10 @@ def passivity_rows(m: dict, scenario: Scenario) -> list[tuple[str, str, str]]:
                              f"E_in, E_out and D at the {side}'s port at the end of the run (MODELS.md 9.1)"))
         if tank:
             lowest = passivity["tank_lowest"]
+            floor = getattr(scenario.controller, scenario.controller.law).tank_min  # energy_tank or task_tank
             rows.append(("lowest tank", f"master {_number(lowest.get('master'), 'J')}, "
                          f"slave {_number(lowest.get('slave'), 'J')}",
-                         f"min over steps of H_m, H_s; H_min = {scenario.controller.energy_tank.tank_min:g} J"))
+                         f"min over steps of H_m, H_s; H_min = {floor:g} J"))
     transparency = m.get("transparency")
     if isinstance(transparency, dict):
         samples = transparency.get("samples")

@@ -243,3 +243,13 @@ def test_a_report_of_another_law_clears_the_passivity_figures(mmt_run, adaptive_
     assert (tmp_path / "energy.png").is_file() and (tmp_path / "mmt_estimate.png").is_file()
     report_run(adaptive_run[0], tmp_path)
     assert not (tmp_path / "energy.png").exists() and not (tmp_path / "mmt_estimate.png").exists()
+
+
+def test_a_task_space_tank_run_reports_its_own_tank_floor(tmp_path_factory):
+    """task_tank keeps its keys in [controller.task_tank]: the report's floor is that table's tank_min."""
+    overrides = ['master.arm="mtm"', 'slave.arm="psm"', 'simulation.integrator="implicitfast"',
+                 'controller.law="task_tank"', "controller.task_tank.tank_min=0.02", "simulation.duration=1"]
+    run, out = _reported(tmp_path_factory, "task-tank", overrides)
+    text = (out / "report.md").read_text()
+    assert "H_min = 0.02 J" in text
+    assert (out / "energy.png").exists()
