@@ -1,4 +1,4 @@
-"""Task-space teleoperation, written once for its three laws (MODELS.md section 8).
+"""Task-space teleoperation, written once for its laws (MODELS.md sections 8 and 9.6).
 
 The master (an MTM-class console) and the slave (a PSM-class instrument) are coupled at their tips,
 not joint to joint, so their joint counts may differ. This module holds what the three laws share,
@@ -11,11 +11,12 @@ in kernel form (telesurg.kernel):
   absolute (or relative) orientation, the gripper to the jaw;
 - the slave's operational-space control (:func:`slave_torque`, Khatib 1987, with a damped-least-
   squares term), and the master's rendering of F_m through J_m^T (:func:`master_torque`);
-- the three architectures' messages and force laws (``KIND``: task_pf, task_pp, task_wave);
+- the architectures' messages and force laws (``KIND``: task_pf, task_pp, task_wave, and the passivity
+  laws of MODELS.md 9.6: task_tdpa's PCs, task_tank's tanks, task_mmt's model, task_four_channel's
+  channels), each keeping the energy book at its network's ports;
 - the hand's hold on the handle's orientation (:func:`hand_torque`) and the task metrics.
 
-The law files ``task_pf.py``, ``task_pp.py`` and ``task_wave.py`` are this module with their
-``KIND`` and their keys.
+The law files ``task_*.py`` are this module with their ``KIND`` and their keys.
 """
 
 from __future__ import annotations
