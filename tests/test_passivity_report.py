@@ -20,7 +20,7 @@ from telesurg.figures import (
     figure_title,
 )
 from telesurg.mcaplog import read_state_log
-from telesurg.report import log_metrics, report_files, report_run
+from telesurg.report import log_metrics, metrics_rows, report_files, report_run
 from telesurg.runner import simulate
 from telesurg.scenario import load_scenario
 
@@ -221,7 +221,11 @@ def test_without_its_summary_the_rows_are_recomputed_from_the_log(tank_run, pd_r
         assert m["passivity"]["energy"] == pytest.approx(data["passivity"]["energy"], rel=1e-12)
         for key in ("samples", "torque_error_rms", "relative_error"):  # the same logged samples
             assert m["transparency"][key] == pytest.approx(data["transparency"][key], rel=1e-9)
-        table = rows(report_run(log_file, tmp_path / name / "report").markdown_path.read_text())
+        if name == "tank":  # the whole report once; the others' rows without drawing their figures again
+            table = rows(report_run(log_file, tmp_path / name / "report").markdown_path.read_text())
+        else:
+            table = {metric: (value, definition) for metric, value, definition in
+                     metrics_rows(m, read_state_log(log_file).scenario())}
         if name == "tank":  # H_min - H at the samples
             assert m["passivity"]["violation"] == pytest.approx(data["passivity"]["violation"], abs=1e-9)
             assert "lowest tank" in table
@@ -245,11 +249,14 @@ def test_a_report_of_another_law_clears_the_passivity_figures(mmt_run, adaptive_
     assert not (tmp_path / "energy.png").exists() and not (tmp_path / "mmt_estimate.png").exists()
 
 
-def test_a_task_space_tank_run_reports_its_own_tank_floor(tmp_path_factory):
+def test_a_task_space_tank_run_reports_its_own_tank_floor(tmp_path):
     """task_tank keeps its keys in [controller.task_tank]: the report's floor is that table's tank_min."""
     overrides = ['master.arm="mtm"', 'slave.arm="psm"', 'simulation.integrator="implicitfast"',
-                 'controller.law="task_tank"', "controller.task_tank.tank_min=0.02", "simulation.duration=1"]
-    run, out = _reported(tmp_path_factory, "task-tank", overrides)
-    text = (out / "report.md").read_text()
-    assert "H_min = 0.02 J" in text
-    assert (out / "energy.png").exists()
+                 'controller.law="task_tank"', "controller.task_tank.tank_min=0.02", "simulation.duration=0.5"]
+    s = load_scenario(None, overrides)
+    assert simulate(s, tmp_path, progress=False, scene=False).status == "ok"
+    table = {metric: definition for metric, _, definition in metrics_rows(summary(tmp_path), s)}
+    assert "H_min = 0.02 J" in table["lowest tank"]
+    fig = _energy(read_state_log(tmp_path), "energy")
+    assert any("0.02 J" in (line.get_label() or "") for ax in fig.axes for line in ax.get_lines())
+    plt.close(fig)
