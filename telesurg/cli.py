@@ -283,6 +283,19 @@ def _run(args: argparse.Namespace) -> int:
     else:
         print(f"sync error ({unit}): final {joints(e['final'])}, rms {joints(e['rms'])}, settling time "
               f"{settling_text(e)}")
+    passivity = summary.get("passivity")
+    if passivity and all(v is not None for v in passivity["violation"].values()):
+        v = passivity["violation"]
+        print(f"passivity: largest E_out - allowance master {v['master']:.3g} J, slave {v['slave']:.3g} J "
+              "(<= 0: no port gave out more than it was given)"
+              + (f"; lowest tanks {passivity['tank_lowest']['master']:.3g} J, "
+                 f"{passivity['tank_lowest']['slave']:.3g} J" if "tank_lowest" in passivity else ""))
+    mmt = summary.get("mmt")
+    if mmt:
+        error = (f" ({100 * mmt['stiffness_error']:+.2g}% off the tissue's {mmt['true_stiffness']:g} N/m)"
+                 if mmt.get("stiffness_error") is not None else "")
+        print(f"mmt: estimated stiffness {mmt['stiffness']:.4g} N/m{error}, damping {mmt['damping']:.3g} N s/m, "
+              f"{mmt['samples']:,} contact samples")
     if "operator" in summary:
         o = summary["operator"]
         print(f"operator: {o['commands']} commands applied, {o['dropped']} dropped"

@@ -512,3 +512,18 @@ def test_both_engines_agree_bit_for_bit_under_a_random_channel(tmp_path, law, ar
     assert results["native"][2] == results["python"][2]
     last_state = next(data for topic, _, data in reversed(results["native"][1]) if topic.endswith("state"))
     assert "passivity" in results["native"][2] and "energy" in json.loads(last_state)
+
+
+def test_the_closing_lines_say_the_passivity_violation_and_the_estimate(tmp_path):
+    from _cli import cli
+
+    status, out, _ = cli("run", "passivity-satellite", "--set", 'controller.law="energy_tank"', "--set",
+                         "simulation.duration=1", "--out", str(tmp_path / "tank"), "--no-scene")
+    assert status == 0
+    line = next(line for line in out.splitlines() if line.startswith("passivity: "))
+    assert "largest E_out - allowance master" in line and "lowest tanks" in line
+    status, out, _ = cli("run", "--set", 'controller.law="mmt"', *[a for x in ELASTIC_PRESS for a in ("--set", x)],
+                         "--set", "simulation.duration=2", "--out", str(tmp_path / "mmt"), "--no-scene")
+    assert status == 0
+    line = next(line for line in out.splitlines() if line.startswith("mmt: "))
+    assert "estimated stiffness" in line and "off the tissue's 100.76 N/m" in line
