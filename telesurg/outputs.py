@@ -246,10 +246,12 @@ def signals_raise(make_exception: Callable[[int], BaseException] = Stopped) -> I
 
 
 def short_text(text: str, limit: int = VALUE_LIMIT) -> str:
-    """text, or its start, an ellipsis and its length when longer than limit."""
+    """text, or its start, an ellipsis, its end and its length when longer than limit (a path's end, its
+    file's name, says most)."""
     if len(text) <= limit:
         return text
-    return f"{text[:limit - 20]}... ({len(text):,} characters)"
+    head, tail = (limit - 20) * 2 // 3, (limit - 20) // 3
+    return f"{text[:head]}...{text[-tail:]} ({len(text):,} characters)"
 
 
 def short(value: object, limit: int = VALUE_LIMIT) -> str:
@@ -260,9 +262,10 @@ def short(value: object, limit: int = VALUE_LIMIT) -> str:
         text = f"<{type(value).__name__}>"
     if len(text) <= limit:
         return text
-    if isinstance(value, str):
-        size = f"{len(value):,} characters"
-    elif isinstance(value, (list, tuple, dict, set)):
+    if isinstance(value, str):  # a path's or a name's end says most: keep both ends
+        head, tail = (limit - 20) * 2 // 3, (limit - 20) // 3
+        return f"{text[:head]}...{text[-tail:]} ({len(value):,} characters)"
+    if isinstance(value, (list, tuple, dict, set)):
         size = f"{len(value):,} items"
     else:
         size = f"{len(text):,} characters"

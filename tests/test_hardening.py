@@ -458,7 +458,7 @@ def test_render_refuses_an_out_that_is_not_mp4(run_dir, tmp_path, monkeypatch, n
     monkeypatch.setenv("MUJOCO_GL", backend)
     status, stdout, stderr = cli("render", run_dir, "--out", tmp_path / name)
     assert status == 2 and stdout == ""
-    one_line(stderr, f"--out {tmp_path / name}: must end in .mp4")
+    one_line(stderr, "--out", name, "must end in .mp4")  # (a long tmp path is shortened in the middle)
     assert list(tmp_path.iterdir()) == []
 
 

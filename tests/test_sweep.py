@@ -268,6 +268,7 @@ def test_logs_failed_keeps_exactly_the_failed_runs_logs(tmp_path):
     assert summary["status"] == "diverged"
 
 
+@pytest.mark.xdist_group("ray")
 @pytest.mark.skipif(os.environ.get("TELESURG_SKIP_RAY") == "1", reason="TELESURG_SKIP_RAY=1")
 def test_a_sweep_on_a_local_ray_instance_equals_the_local_sweep(tmp_path):
     ray = pytest.importorskip("ray")
@@ -286,6 +287,7 @@ def test_a_sweep_on_a_local_ray_instance_equals_the_local_sweep(tmp_path):
     assert local == remote
 
 
+@pytest.mark.xdist_group("ray")
 @pytest.mark.parametrize("address,env,message", [
     ("127.0.0.1:1", "", "--ray '127.0.0.1:1': no Ray cluster answers at 127.0.0.1:1"),
     ("ray://127.0.0.1:1", "", "no Ray cluster answers at 127.0.0.1:1"),
