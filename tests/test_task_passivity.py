@@ -36,11 +36,11 @@ def run(tmp_path, law, *overrides, base="dvrk-palpation"):
     return s, read_state_log(out), json.loads((out / "summary.json").read_text()), out
 
 
-def master_tip_velocity(s, out, log) -> np.ndarray:
-    """x_m'(k) = J_m(q(k)) q_m'(k), J from MuJoCo's mj_jacSite at the logged pose."""
+def tip_velocity(s, out, log, side: str = "master") -> np.ndarray:
+    """x'(k) = J(q(k)) q'(k) of one side's tip, J from MuJoCo's mj_jacSite at the logged pose."""
     plant = build_plant(s)
     model, data = plant.model, mujoco.MjData(plant.model)
-    ids = plant.arm("master")
+    ids = plant.arm(side)
     dofs = list(ids.structure.dofs)
     poses = read_pose_log(out)
     jacp, jacr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
@@ -50,7 +50,7 @@ def master_tip_velocity(s, out, log) -> np.ndarray:
         mujoco.mj_kinematics(model, data)
         mujoco.mj_comPos(model, data)
         mujoco.mj_jacSite(model, data, jacp, jacr, ids.structure.tip_site)
-        velocity[k] = jacp[:, dofs] @ log["master.dq"][k]
+        velocity[k] = jacp[:, dofs] @ log[f"{side}.dq"][k]
     return velocity
 
 
@@ -70,7 +70,7 @@ def test_task_tdpa_controllers_re_derived(tmp_path, force_scale, acts):
     s, log, summary, out = run(tmp_path, "task_tdpa", *CHANNEL, f"teleop.force_scale={force_scale}")
     dt, k_f = s.simulation.timestep, s.teleop.resolved_force_scale
     fsrc, bsrc = direction(s, "forward").source(), direction(s, "backward").source()
-    xm = master_tip_velocity(s, out, log)
+    xm = tip_velocity(s, out, log)
     fe, fm = log["tissue_force"], log["task.feedback_force"]
     allowance_m = sent_energy(log, "slave", bsrc)
     allowance_s = sent_energy(log, "master", fsrc)
@@ -191,7 +191,7 @@ def test_task_mmt_renders_the_held_model_at_the_master_s_mapped_pose(tmp_path):
                                "simulation.duration=10.0")
     k_f, scale = s.teleop.resolved_force_scale, s.teleop.scale
     bsrc = direction(s, "backward").source()
-    xm = master_tip_velocity(s, out, log)
+    xm = tip_velocity(s, out, log)
     pm, ps0, pm0 = log["master.tip"], log["slave.tip"][0], log["master.tip"][0]
     least = s.controller.task_mmt.min_samples
     rendered = 0
@@ -228,23 +228,6 @@ def test_task_mmt_engines_agree_bit_for_bit(tmp_path):
     assert results["native"][1]["mmt"]["samples"] > 0
 
 
-def slave_tip_velocity(s, out, log) -> np.ndarray:
-    plant = build_plant(s)
-    model, data = plant.model, mujoco.MjData(plant.model)
-    ids = plant.arm("slave")
-    dofs = list(ids.structure.dofs)
-    poses = read_pose_log(out)
-    jacp, jacr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
-    velocity = np.zeros((log.t.size, 3))
-    for k in range(log.t.size):
-        data.qpos[:] = poses.qpos[k]
-        mujoco.mj_kinematics(model, data)
-        mujoco.mj_comPos(model, data)
-        mujoco.mj_jacSite(model, data, jacp, jacr, ids.structure.tip_site)
-        velocity[k] = jacp[:, dofs] @ log["slave.dq"][k]
-    return velocity
-
-
 def test_task_four_channel_master_renders_lawrence_s_channels(tmp_path):
     """MODELS.md 9.6: F_m = k_f R^T F~, F~ = -C_m(x^_m, v^_m) - C_4(x_s, v_s)_held + C_6 F^_h - C_2 F_e,held with
     the transparent channels, the master's own state mapped into the slave's space; 0 until the slave's
@@ -258,7 +241,7 @@ def test_task_four_channel_master_renders_lawrence_s_channels(tmp_path):
     cmv, cmp_, b = g.cm_velocity, g.cm_position, g.nominal_damping
     c4v, c4p, c2 = -(b + cmv), -cmp_, 1 + c6
     bsrc = direction(s, "backward").source()
-    xm, vs = master_tip_velocity(s, out, log), slave_tip_velocity(s, out, log)
+    xm, vs = tip_velocity(s, out, log), tip_velocity(s, out, log, "slave")
     pm, ps = log["master.tip"], log["slave.tip"]
     for k in range(log.t.size):
         j = bsrc[k]
