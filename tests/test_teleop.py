@@ -247,6 +247,22 @@ class FoxgloveClient:
         data = message if isinstance(message, bytes) else json.dumps(message).encode()
         self.ws.send(b"\x01" + struct.pack("<I", channel_id) + data)
 
+    def wait_until_serving(self, attempts: int = 10) -> int:
+        """Subscribe to /telesurg/state until its samples flow; the subscription id that gets them.
+
+        foxglove-sdk 0.30.3 may refuse a subscription sent the moment a channel is advertised, so a
+        subscription that brings nothing within a second is made again, under a new id.
+        """
+        for attempt in range(attempts):
+            subscription = 100 + attempt
+            self.subscribe(subscription, STATE_TOPIC)
+            try:
+                self.pump(lambda: any(sub == subscription for sub, _ in self.received), timeout=1.0)
+                return subscription
+            except TimeoutError:
+                continue
+        raise TimeoutError(f"no {STATE_TOPIC} sample after {attempts} subscriptions")
+
     def echoed(self, subscription: int) -> list[dict]:
         return [json.loads(data) for s, data in self.received if s == subscription]
 
@@ -272,6 +288,7 @@ def test_a_person_drives_the_master_over_websocket_and_the_replay_matches_byte_f
             client.pump(lambda: client.info is not None and COMMAND_TOPIC in client.channels)
             assert "clientPublish" in client.info["capabilities"] and client.info["supportedEncodings"] == ["json"]
             assert client.channels[COMMAND_TOPIC]["schemaName"] == COMMAND_SCHEMA_NAME
+            client.wait_until_serving()
             client.subscribe(1, COMMAND_TOPIC)  # the commands as applied, with their step
             client.advertise(10, COMMAND_TOPIC, COMMAND_SCHEMA_NAME)  # a Publish panel
             client.advertise(11, COMMAND_TOPIC, "geometry_msgs/Twist")  # the Teleop panel
@@ -436,10 +453,7 @@ def test_a_person_works_the_clutch_of_a_task_space_run_over_websocket(tmp_path):
         with connect(url, subprotocols=["foxglove.sdk.v1"], open_timeout=10, close_timeout=2) as ws:
             client = FoxgloveClient(ws)
             client.pump(lambda: client.info is not None and COMMAND_TOPIC in client.channels)
-            # the state's first sample says the run is serving (foxglove-sdk 0.30.3 may refuse a subscription
-            # sent the moment a channel is advertised)
-            client.subscribe(2, "/telesurg/state")
-            client.pump(lambda: any(sub == 2 for sub, _ in client.received))
+            client.wait_until_serving()
             client.subscribe(1, COMMAND_TOPIC)
             client.advertise(10, COMMAND_TOPIC, COMMAND_SCHEMA_NAME)
             time.sleep(0.2)
