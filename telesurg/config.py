@@ -14,6 +14,7 @@ parameter tables (``Mapping[str, Any]``, for a user's own component).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import math
 import types
@@ -215,6 +216,12 @@ def coerce(key: str, value: Any, hint: Any, meta: Mapping[str, Any], default: An
     raise TypeError(f"unsupported config type {hint!r} for {key}")  # a bug, not bad input
 
 
+@functools.cache
+def _fields_of(cls: type) -> tuple[dict[str, Any], dict[str, dataclasses.Field]]:
+    """A config class's resolved type hints and its fields by TOML key (resolved once per class)."""
+    return get_type_hints(cls), {toml_key(f.name): f for f in dataclasses.fields(cls)}
+
+
 def build(cls: type, values: Any, prefix: str, base: Any = None,
           lengths: Mapping[str, tuple[int, str]] | None = None) -> Any:
     """A ``cls`` config from TOML-shaped ``values`` over ``base`` (default: cls()); validated.
@@ -226,8 +233,7 @@ def build(cls: type, values: Any, prefix: str, base: Any = None,
     base = cls() if base is None else base
     if not isinstance(values, Mapping):
         raise ConfigError(f"[{prefix}]: expected a table of keys, got {shown(values)}")
-    hints = get_type_hints(cls)
-    by_key = {toml_key(f.name): f for f in dataclasses.fields(cls)}
+    hints, by_key = _fields_of(cls)
     changes = {}
     for key, value in values.items():
         f = by_key.get(key)

@@ -839,7 +839,7 @@ def reproduce(out_dir: str | Path, fmt: Format = "png", progress: bool | None = 
     from telesurg.runner import simulate
     from telesurg.scenario import load_scenario
     from telesurg.sweep.run import log_dir, run_sweep
-    from telesurg.sweep.table import Journal
+    from telesurg.sweep.table import read_table
 
     tell = phase or (lambda what: None)
     out = Path(out_dir)
@@ -866,9 +866,10 @@ def reproduce(out_dir: str | Path, fmt: Format = "png", progress: bool | None = 
             if (sweep_dir / "sweep.json").is_file():  # an earlier reproduce's: this one makes its own
                 shutil.rmtree(sweep_dir)
             run_sweep(sweep, sweep_dir, progress=progress)
-            statuses = {row["run"]: row["status"] for row in Journal(sweep_dir).read().values()}
+            table = read_table(sweep_dir)
+            statuses = dict(zip(table.column("run").to_pylist(), table.column("status").to_pylist()))
             for r in sweep.runs:
-                swept = read_state_log(log_dir(sweep_dir, r))
+                swept = read_state_log(log_dir(sweep_dir, r.key))
                 norm = state_norm_of(swept)
                 ultimate = float(norm[final_window(swept.t)].max())
                 delay = r.values["delay"]

@@ -84,17 +84,18 @@ def installed(callback) -> Iterator[None]:
 
 
 def make_run(scenario: Scenario, *, rows: bool = True, plant: Plant | None = None, chunk: int = CHUNK,
-             operator=None):
+             operator=None, slot=None):
     """The scenario's engine run (telesurg.engine.native.NativeRun or .python.PythonRun).
 
     Args:
         operator: a Python operator component in place of the scenario's (python engine only).
+        slot: a telesurg.engine.native.RunSlot whose MjData and buffer the run reuses (native only).
     """
     capacity = chunk // scenario.sample_every + 2 if rows else 0
     if scenario.simulation.engine == "native":
         from telesurg.engine.native import NativeRun
 
-        return NativeRun(scenario, row_capacity=capacity, event_capacity=chunk + 2, plant=plant)
+        return NativeRun(scenario, row_capacity=capacity, event_capacity=chunk + 2, plant=plant, slot=slot)
     from telesurg.engine.python import PythonRun
 
     return PythonRun(scenario, plant=plant, row_capacity=max(capacity, 2), operator=operator)
@@ -148,14 +149,15 @@ class Simulation:
     """
 
     def __init__(self, scenario: Scenario, outputs=(), *, plant: Plant | None = None, chunk: int = CHUNK,
-                 overlap: bool = True, callback_installed: bool = False, operator=None) -> None:
+                 overlap: bool = True, callback_installed: bool = False, operator=None, slot=None) -> None:
         from telesurg.run_outputs import McapLog
 
         self.scenario = scenario
         self.outputs = list(outputs)
         self.log = next((o for o in self.outputs if isinstance(o, McapLog)), None)
         self.chunk = chunk
-        self.run = make_run(scenario, rows=self.log is not None, plant=plant, chunk=chunk, operator=operator)
+        self.run = make_run(scenario, rows=self.log is not None, plant=plant, chunk=chunk, operator=operator,
+                            slot=slot)
         # A logged native run steps the next chunk on a worker thread (mj_step releases the GIL) while
         # this thread encodes and writes the last one: the log costs a second core, not time.
         self.overlap = overlap and self.log is not None and self.run.engine == "native" and chunk == CHUNK
@@ -316,6 +318,7 @@ def simulate(
     on_chunk: Callable[[int], None] | None = None,
     live_host: str = "127.0.0.1",
     operator=None,
+    slot=None,
 ) -> RunResult:
     """Run a scenario to its end (or divergence); log to out_dir/run.mcap if given.
 
@@ -338,6 +341,8 @@ def simulate(
         operator: a telesurg.teleop.OperatorSession (python engine only): its component is the
             run's operator, it adds its server options, metadata and channels, and its
             summary goes into summary.json as "operator".
+        slot: a telesurg.engine.native.RunSlot: the run reuses its MjData and repacks its last
+            buffer (many short runs on one thread; native engine only, the result is the same).
     """
     from telesurg.run_outputs import ChunkHook, LiveServer, McapLog, Operator, Pacing, Progress, Scene
 
@@ -364,5 +369,6 @@ def simulate(
     chunk = scenario.sample_every if realtime is not None else CHUNK
     simulation = Simulation(scenario, outputs, plant=plant, chunk=chunk, overlap=overlap,
                             callback_installed=callback_installed,
-                            operator=operator.component if operator is not None else None)
+                            operator=operator.component if operator is not None else None,
+                            slot=slot if scenario.simulation.engine == "native" else None)
     return simulation.run_loop()

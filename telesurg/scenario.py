@@ -545,11 +545,24 @@ def _arm_choice(side: str, values: Any, base: ArmConfig) -> _ArmChoice:
         theta = len(file_theta(checked.path))
     except ArmFileError as exc:
         raise ScenarioError(f"{key} = {shown(name)}: {exc}") from None
-    from telesurg.arms import load
-
-    ranges = tuple(map(tuple, load(str(checked.path)).joint_ranges.tolist()))
+    ranges = _file_ranges(checked.path)
     return _ArmChoice(name, checked.n, checked.home, ranges, theta, name if is_shipped(name) else checked.path.name,
                       checked.slides)
+
+
+_RANGES: dict[tuple, tuple[tuple[float, float], ...]] = {}
+
+
+def _file_ranges(path: Path) -> tuple[tuple[float, float], ...]:
+    """An arm file's joint ranges (cached by path, mtime and size: reading them compiles the file)."""
+    from telesurg.arms import load
+
+    stat = path.stat()
+    key = (str(path), stat.st_mtime_ns, stat.st_size)
+    known = _RANGES.get(key)
+    if known is None:
+        known = _RANGES[key] = tuple(map(tuple, load(str(path)).joint_ranges.tolist()))
+    return known
 
 
 def _check_arms(s: Scenario, arms: dict[str, _ArmChoice]) -> None:
@@ -693,6 +706,58 @@ def scenario_from_dict(data: Mapping[str, Any]) -> Scenario:
     _check_arms(scenario, arms)
     _check_consistency(scenario)
     return scenario
+
+
+#: Keys that change how other keys are read: an arm sizes q0, dq0 and the per-joint gains, and a preset
+#: fills the channel's keys. :func:`replace_keys` leaves them to :func:`scenario_from_dict`.
+STRUCTURAL_KEYS = frozenset({"master.arm", "slave.arm", "channel.preset"})
+
+
+def replace_keys(base: Scenario, values: Mapping[str, Any], *, check: bool = True) -> Scenario:
+    """``base`` with dotted keys (``section.key``, ``section.table.key``) set, validated.
+
+    The same scenario, and the same errors, as :func:`scenario_from_dict` of base's data with
+    those keys set, at a fraction of its cost: only the keys given are coerced, then every check
+    that spans keys runs on the result. A sweep builds each run's scenario this way. A key in
+    :data:`STRUCTURAL_KEYS` raises ValueError: give it to scenario_from_dict. ``check=False`` skips
+    the checks across keys, for a scenario already built once with them (a sweep's run, validated
+    before the sweep started, built again where it runs).
+    """
+    sections: dict[str, dict[str, Any]] = {}
+    for key, value in values.items():
+        if key in STRUCTURAL_KEYS:
+            raise ValueError(f"{key} changes how other keys are read: build the scenario with scenario_from_dict")
+        parts = key.split(".")
+        if len(parts) < 2 or not all(parts):
+            raise ScenarioError(f"{shown(key)}: not a scenario key (section.key)")
+        if parts[0] not in SECTIONS:
+            raise ScenarioError(f"[{name_shown(parts[0])}]: unknown section; allowed sections are "
+                                f"{', '.join(SECTIONS)}")
+        table = sections.setdefault(parts[0], {})
+        for part in parts[1:-1]:
+            table = table.setdefault(part, {})
+            if not isinstance(table, dict):
+                raise ScenarioError(f"{shown(key)}: not a scenario key")
+        table[parts[-1]] = value
+    arms = _arms_of(base) if check or any(name in SIDES or name == "controller" for name in sections) else None
+    changes = {}
+    for name, table in sections.items():
+        lengths = None
+        if name in SIDES:
+            arm = arms[name]
+            lengths = {"q0": (arm.n, arm.joints()), "dq0": (arm.n, arm.joints())}
+        elif name == "controller" and arms["master"].planar:
+            lengths = {"theta_hat0": (3, "")}
+        changes[name] = build(type(getattr(base, name)), table, name, base=getattr(base, name), lengths=lengths)
+    scenario = dataclasses.replace(base, **changes)
+    if check:
+        _check_arms(scenario, arms)
+        _check_consistency(scenario)
+    return scenario
+
+
+def _arms_of(scenario: Scenario) -> dict[str, _ArmChoice]:
+    return {side: _arm_choice(side, {}, getattr(scenario, side)) for side in SIDES}
 
 
 def parse_override(text: str) -> tuple[list[str], Any]:

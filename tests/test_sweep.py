@@ -1,5 +1,6 @@
 """Sweeps: expansion and validation, resumable runs, rows equal to lone runs, figures, signals, Ray."""
 
+import hashlib
 import json
 import os
 import signal
@@ -16,7 +17,7 @@ from _cli import cli, one_line
 from telesurg.provenance import scenario_hash
 from telesurg.runner import simulate
 from telesurg.sweep import SweepError, load_sweep, run_sweep
-from telesurg.sweep.table import JOURNAL, Journal
+from telesurg.sweep.table import PARTS, ResultStore, summary_row
 
 SHORT = {"set": {"simulation": {"duration": 0.5}}}
 
@@ -40,7 +41,12 @@ def test_grid_random_and_repeats_expand_in_order():
     assert sweep.runs[4].values["controller.coupling_gain"] == 2.0
     leak = {r.values["controller.leakage"] for r in sweep.runs}
     assert len(leak) == 2 and all(0.0 <= v <= 0.5 for v in leak)
-    assert all(r.key == scenario_hash(r.scenario) for r in sweep.runs)
+    # a run's key: sha256 of the base scenario's hash and its assignments, one per run
+    assert len({r.key for r in sweep.runs}) == len(sweep.runs)
+    base = hashlib.sha256(scenario_hash(sweep.base_scenario).encode())
+    base.update(('[["channel.forward_delay",0.0]]|[["controller.coupling_gain",1.0]]|[["controller.leakage",'
+                 f'{first.values["controller.leakage"]!r}]]|0').encode())
+    assert first.key == base.hexdigest()
     again = load_sweep(data={**SHORT, "repeats": 2, "grid": {"channel": {"forward_delay": [0.0, 0.1]},
                                                                "controller": {"coupling_gain": [1.0, 2.0, 3.0]}},
                              "random": {"n": 2, "seed": 4, "controller": {"leakage": {"uniform": [0.0, 0.5]}}}})
@@ -155,15 +161,18 @@ def test_resuming_skips_finished_runs_and_a_changed_spec_is_refused(tmp_path):
         run_sweep(load_sweep(data=data), tmp_path / "other")
 
 
-def test_a_torn_journal_line_is_ignored_and_duplicates_keep_one_row(tmp_path):
-    journal = Journal(tmp_path)
-    journal.append({"run": "a", "status": "ok"})
-    journal.append({"run": "b", "status": "ok"})
-    journal.append({"run": "a", "status": "ok"})
-    journal.close()
-    with open(tmp_path / JOURNAL, "a") as f:
-        f.write('{"run": "c", "sta')  # killed mid-write
-    assert sorted(journal.read()) == ["a", "b"]
+def test_a_part_left_half_written_is_not_read_and_a_repeated_run_keeps_one_row(tmp_path):
+    store = ResultStore(tmp_path, group_rows=2)
+    summary = {"status": "ok", "message": "", "sim_time": 1.0, "sync_error": {"rms": [0.1, 0.2]}}
+    for index, key in ((0, "a"), (1, "b"), (0, "a"), (2, "c")):
+        store.add(summary_row(index, key, summary))
+    store.flush()
+    assert len(store.part_files()) == 2
+    (tmp_path / PARTS / "part-000002.parquet.partial").write_bytes(b"PAR1 killed mid-write")
+    assert store.finished() == {"a", "b", "c"}
+    table = store.read()
+    assert table.column("run").to_pylist() == ["a", "b", "c"]
+    assert table.column("sync_error.rms.1").to_pylist() == [0.2, 0.2, 0.2]
 
 
 def _sweep_cli(*args, **kwargs):
@@ -173,7 +182,7 @@ def _sweep_cli(*args, **kwargs):
 
 LONG_SPEC = """
 [set]
-simulation.duration = 2.0
+simulation.duration = 20.0
 [grid]
 channel.forward_delay = [0.0, 0.01, 0.02, 0.03, 0.04, 0.05, 0.06, 0.07, 0.08, 0.09, 0.1, 0.11,
                          0.12, 0.13, 0.14, 0.15, 0.16, 0.17, 0.18, 0.19, 0.2, 0.21, 0.22, 0.23]
@@ -184,8 +193,11 @@ controller.coupling_gain = [1.0, 2.0]
 def _wait_for_rows(out: Path, n: int, proc, timeout: float = 60.0) -> None:
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline and proc.poll() is None:
-        if (out / JOURNAL).is_file() and len((out / JOURNAL).read_text().splitlines()) >= n:
-            return
+        try:
+            if len(ResultStore(out).finished()) >= n:
+                return
+        except OSError:  # a part renamed away under the glob
+            pass
         time.sleep(0.02)
 
 
@@ -196,7 +208,7 @@ def test_kill_9_then_resume_completes_the_table_without_duplicates_or_gaps(tmp_p
     _wait_for_rows(out, 5, proc)
     proc.send_signal(signal.SIGKILL)
     proc.wait(timeout=30)
-    killed = len(Journal(out).read())
+    killed = len(ResultStore(out).finished())
     assert 0 < killed < 48
     resumed = subprocess.run([sys.executable, "-m", "telesurg", "sweep", path, "--out", out, "--no-report"],
                              capture_output=True, text=True, timeout=300)
@@ -219,7 +231,7 @@ def test_a_signal_leaves_a_consistent_table_and_one_line(tmp_path, sig, status):
     assert proc.returncode == status, err
     assert len(err.strip().splitlines()) == 1 and "interrupted by" in err and "Traceback" not in err
     rows = pq.read_table(out / "results.parquet").to_pylist()
-    assert len(rows) == len(Journal(out).read()) and len({r["run"] for r in rows}) == len(rows)
+    assert len(rows) == len(ResultStore(out).finished()) and len({r["run"] for r in rows}) == len(rows)
 
 
 def test_sweep_cli_refuses_bad_input_with_status_2(tmp_path):

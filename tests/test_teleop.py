@@ -257,7 +257,7 @@ class FoxgloveClient:
             subscription = 100 + attempt
             self.subscribe(subscription, STATE_TOPIC)
             try:
-                self.pump(lambda: any(sub == subscription for sub, _ in self.received), timeout=1.0)
+                self.pump(lambda s=subscription: any(sub == s for sub, _ in self.received), timeout=1.0)
                 return subscription
             except TimeoutError:
                 continue

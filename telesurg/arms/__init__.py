@@ -17,6 +17,7 @@ be). :func:`load` gives an :class:`~telesurg.arms.arm.Arm`, the public API.
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
 PLANAR2 = "planar2"
@@ -42,10 +43,27 @@ def models_dir() -> Path:
     return installed if (installed / "scene.xml").is_file() else here.parent / "models"
 
 
+_SHIPPED: dict[tuple, dict[str, Path]] = {}
+
+
 def shipped() -> dict[str, Path]:
-    """Every shipped arm: name -> its file (models/arms/NAME/NAME.xml), sorted by name."""
-    folder = models_dir() / "arms"
-    return {p.name: p / f"{p.name}.xml" for p in sorted(folder.iterdir()) if (p / f"{p.name}.xml").is_file()}
+    """Every shipped arm: name -> its file (models/arms/NAME/NAME.xml), sorted by name.
+
+    Cached by the folder's mtime (adding or removing an arm's folder changes it), since every
+    scenario parsed asks.
+    """
+    folder = _arms_folder()
+    key = (str(folder), folder.stat().st_mtime_ns)
+    known = _SHIPPED.get(key)
+    if known is None:
+        known = {p.name: p / f"{p.name}.xml" for p in sorted(folder.iterdir()) if (p / f"{p.name}.xml").is_file()}
+        _SHIPPED[key] = known
+    return dict(known)
+
+
+@functools.cache
+def _arms_folder() -> Path:
+    return models_dir() / "arms"
 
 
 def arm_path(name_or_path: str, relative_to: Path | None = None) -> Path:

@@ -8,6 +8,8 @@ computed once, from the file.
 
 from __future__ import annotations
 
+import functools
+import os
 import threading
 from dataclasses import dataclass
 from pathlib import Path
@@ -70,10 +72,43 @@ def file_theta(path: Path) -> tuple[float, ...]:
     return known
 
 
+_STRUCTURES: dict[tuple, object] = {}
+
+
+def file_structure(path: Path):
+    """The ArmStructure of an arm file (cached by path, mtime and size): what sizes its blocks."""
+    stat = path.stat()
+    key = (str(path), stat.st_mtime_ns, stat.st_size)
+    with _LOCK:
+        known = _STRUCTURES.get(key)
+    if known is None:
+        known = load(str(path)).structure
+        with _LOCK:
+            _STRUCTURES[key] = known
+    return known
+
+
 def bind(scenario, side: str) -> ArmBinding:
-    """The arm of ``scenario``'s ``side`` ("master" or "slave")."""
+    """The arm of ``scenario``'s ``side`` ("master" or "slave").
+
+    Cached by the side's table and its file's mtime and size: a sweep binds the same arms for every
+    run, and binding reads the file.
+    """
     config = getattr(scenario, side)
     path = arm_path(config.arm)
+    try:
+        stat = os.stat(path)
+    except OSError:
+        return _bind(side, config, path)  # check_arm_file says what is wrong with it
+    return _bound(side, config, str(path), stat.st_mtime_ns, stat.st_size)
+
+
+@functools.lru_cache(maxsize=256)
+def _bound(side: str, config, path: str, mtime_ns: int, size: int) -> ArmBinding:
+    return _bind(side, config, Path(path))
+
+
+def _bind(side: str, config, path: Path) -> ArmBinding:
     checked = check_arm_file(path)
     planar = config.arm == PLANAR2
     if planar:

@@ -223,9 +223,9 @@ class Memory:
 
 def arm_block_size(binding: ArmBinding) -> int:
     """The size of an arm's parameter block, known before the scene is compiled (from its file alone)."""
-    from telesurg.arms import load
+    from telesurg.arms.binding import file_structure
 
-    structure = load(str(binding.path)).structure
+    structure = file_structure(binding.path)
     extra = 3 if binding.planar else 0
     return len(structure.pack(0.0, binding.dim, 0, [0.0] * extra))
 
@@ -443,3 +443,66 @@ def without_draws(packs: Packs) -> Packs:
     """The packs once their draws live in the buffer (an hour of a random channel is 58 MB)."""
     return dataclasses.replace(packs, **{d: dataclasses.replace(getattr(packs, d), draws=np.zeros(0))
                                          for d in ("forward", "backward") if getattr(packs, d) is not None})
+
+
+# -- repacking a buffer for the next run of a sweep ------------------------------------------------
+
+#: Packs fields that only change the numbers in their blocks: (field, (params block, state block)).
+#: Any other field differing (the law, the arms, the logged fields...) changes the layout itself.
+_PATCHABLE = (("master", ("p_master", "s_master")), ("slave", ("p_slave", "s_slave")),
+              ("tissue", ("p_tissue", "s_tissue")), ("operator", ("p_operator", "s_operator")))
+_LAYOUT_FIELDS = tuple(f.name for f in dataclasses.fields(Packs)
+                       if f.name not in {"master", "slave", "tissue", "operator", "forward", "backward",
+                                         "motion", "accumulators", "arms", "sides"})
+
+
+def _shape(packs: Packs) -> tuple:
+    """What of the arms and the sides' contexts sizes the layout (the rest reaches it through the packs)."""
+    return (tuple((a.name, str(a.path), a.n, a.dim) for a in packs.arms),
+            tuple(len(c.true_theta) for c in packs.sides))
+
+
+def repacked(previous: Buffer, before: Packs, after: Packs) -> Buffer | None:
+    """The buffer ``after`` lays out, made from ``previous`` (laid out and filled from ``before``) by
+    rewriting only the blocks whose numbers differ; None when the layout itself differs.
+
+    Equal, bit for bit, to ``fill(lay_out(...))`` of ``after`` on the same plant, capacities and
+    ``[simulation]`` (the caller checks those): tests/test_sweep_scale.py compares them over sweeps.
+    """
+    if before is None or _shape(before) != _shape(after) or any(
+            getattr(before, f) != getattr(after, f) for f in _LAYOUT_FIELDS):
+        return None
+    at, h = previous.at, previous.image.copy()
+    writes: list[tuple[str, list[float] | np.ndarray, int]] = []
+    for name, (p_block, s_block) in _PATCHABLE:
+        old, new = getattr(before, name), getattr(after, name)
+        if (old is None) != (new is None):
+            return None
+        if new is None:
+            continue
+        if len(old.params) != len(new.params) or len(old.state) != len(new.state):
+            return None
+        writes += [(p_block, new.params, len(old.params)), (s_block, new.state, len(old.state))]
+    for direction in ("forward", "backward"):
+        old, new = getattr(before, direction), getattr(after, direction)
+        if (old is None) != (new is None):
+            return None
+        if new is None:
+            continue
+        if len(old.params) != len(new.params) or len(old.state) != len(new.state) or \
+                old.draws.size != new.draws.size:
+            return None
+        params = list(new.params)
+        params[channel.DRAWS] = h[at[f"p_{direction}"] + channel.DRAWS]  # where its draws already lie
+        draws_at = int(params[channel.DRAWS])
+        h[draws_at:draws_at + new.draws.size] = new.draws
+        writes += [(f"p_{direction}", params, len(params)), (f"s_{direction}", new.state, len(old.state))]
+    if len(before.motion) != len(after.motion) or len(before.accumulators) != len(after.accumulators):
+        return None
+    writes += [("p_motion", after.motion, len(after.motion)),
+               ("accumulators", after.accumulators, len(after.accumulators))]
+    for block, values, size in writes:
+        h[at[block]:at[block] + size] = values
+    state, size, image = int(h[L.H_STATE]), int(h[L.H_STATE_SIZE]), int(h[L.H_IMAGE])
+    h[image:image + size] = h[state:state + size]
+    return Buffer(h, at, previous.row)

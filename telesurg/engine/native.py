@@ -22,7 +22,7 @@ import mujoco
 
 from telesurg import __version__
 from telesurg import layout as L
-from telesurg.engine.components import fill, lay_out, pack, without_draws
+from telesurg.engine.components import fill, lay_out, pack, repacked, without_draws
 from telesurg.engine.mjdata import verify
 from telesurg.engine.run import BufferRun
 from telesurg.model import Plant, initial_data, plant_for
@@ -164,6 +164,52 @@ def compile_into(target: Path) -> None:
 USERDATA_QUANTUM = 4096
 
 
+class RunSlot:
+    """One thread's MjData, kept from run to run of a sweep with the buffer it last held.
+
+    A run on a slot resets the MjData it had (``mj_resetDataKeyframe``, then ``mj_forward``: what a
+    new MjData gets) instead of allocating one, and repacks only the blocks whose numbers differ
+    from the last run's (telesurg.engine.components.repacked); runs of another composition get their
+    own MjData. A slot serves one thread at a time.
+    """
+
+    def __init__(self, keep: int = 4) -> None:
+        self.keep = keep
+        self._data: dict[int, tuple[Plant, mujoco.MjData]] = {}  # id(plant) -> (plant, its MjData)
+        self._last = None  # (buffer, packs, capacities and [simulation]) of the last run
+        self.repacked = self.laid_out = 0  # how each run's buffer was made
+
+    def prepare(self, scenario, packs, row_capacity: int, event_capacity: int):
+        """(plant, data at the scenario's start with empty userdata, buffer) for the next run."""
+        sizes = (row_capacity, event_capacity, scenario.simulation)
+        buffer, plant = None, None
+        if self._last is not None and self._last[2] == sizes:
+            buffer = repacked(self._last[0], self._last[1], packs)
+        if buffer is not None:
+            self.repacked += 1
+            plant = plant_for(scenario, buffer.size)
+            if plant is not self._last[3]:
+                fill(buffer, plant)  # the same layout on another compiled scene: its arm blocks and ids
+        else:
+            self.laid_out += 1
+            buffer = lay_out(scenario, packs, row_capacity, event_capacity, USERDATA_QUANTUM)
+            plant = plant_for(scenario, buffer.size)
+            fill(buffer, plant)
+        held = self._data.pop(id(plant), None)
+        if held is not None and held[0] is plant:
+            data = held[1]
+            mujoco.mj_resetDataKeyframe(plant.model, data, plant.model.key("home").id)
+            mujoco.mj_forward(plant.model, data)
+        else:
+            data = initial_data(plant)
+            verify(plant.model, data)
+        self._data[id(plant)] = (plant, data)
+        while len(self._data) > self.keep:
+            self._data.pop(next(iter(self._data)))
+        self._last = (buffer, packs, sizes, plant)
+        return plant, data, buffer
+
+
 class NativeRun(BufferRun):
     """One scenario on the native engine: its buffer in MjData.userdata, stepped in chunks of physics steps.
 
@@ -173,15 +219,18 @@ class NativeRun(BufferRun):
     engine = "native"
 
     def __init__(self, scenario, *, row_capacity: int, event_capacity: int = 4096,
-                 plant: Plant | None = None) -> None:
+                 plant: Plant | None = None, slot: RunSlot | None = None) -> None:
         packs = pack(scenario)
-        # Rounded up, so scenarios that differ only in sizes (delays, say) share one compiled model.
-        buffer = lay_out(scenario, packs, row_capacity, event_capacity, USERDATA_QUANTUM)
-        if plant is None or plant.model.nuserdata != buffer.size:
-            plant = plant_for(scenario, buffer.size)
-        fill(buffer, plant)
-        data = initial_data(plant)
-        verify(plant.model, data)
+        if slot is not None:
+            plant, data, buffer = slot.prepare(scenario, packs, row_capacity, event_capacity)
+        else:
+            # Rounded up, so scenarios that differ only in sizes (delays, say) share one compiled model.
+            buffer = lay_out(scenario, packs, row_capacity, event_capacity, USERDATA_QUANTUM)
+            if plant is None or plant.model.nuserdata != buffer.size:
+                plant = plant_for(scenario, buffer.size)
+            fill(buffer, plant)
+            data = initial_data(plant)
+            verify(plant.model, data)
         data.userdata[:] = buffer.image
         super().__init__(scenario, without_draws(packs), plant, data, data.userdata, buffer)
 

@@ -1,7 +1,7 @@
 """Sweeps: a spec of scenario keys expanded into runs, run on every core or on Ray, tabulated and drawn.
 
 - :mod:`~telesurg.sweep.spec`: the TOML spec and its expansion (grid, random, repeats), validated;
-- :mod:`~telesurg.sweep.run`: running it, resumably (journal, tables, kept logs);
+- :mod:`~telesurg.sweep.run`: running it, resumably (Parquet parts, tables, kept logs);
 - :mod:`~telesurg.sweep.table`: one row per run (Parquet and CSV);
 - :mod:`~telesurg.sweep.report`: stability maps, line and box plots, the league table of laws.
 """

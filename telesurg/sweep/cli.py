@@ -41,6 +41,7 @@ def sweep_command(args: argparse.Namespace) -> int:
     from telesurg.outputs import OutputError, exit_status, signal_name, signals_raise
     from telesurg.sweep import SweepError, load_sweep, run_sweep
     from telesurg.sweep.spec import spec_path
+    from telesurg.sweep.table import ResultStore
 
     if args.jobs is not None and args.jobs < 1:
         return _fail(f"error: --jobs {args.jobs}: must be at least 1", 2)
@@ -60,8 +61,8 @@ def sweep_command(args: argparse.Namespace) -> int:
     except (SweepError, OutputError) as exc:
         return _fail(f"error: {exc}", 2)
     except KeyboardInterrupt as exc:
-        done = len((out / "results.jsonl").read_text().splitlines()) if (out / "results.jsonl").is_file() else 0
-        return _fail(f"sweep interrupted by {signal_name(exc)}; {done} of {len(set(r.key for r in sweep.runs))} "
+        done = len(ResultStore(out).finished())
+        return _fail(f"sweep interrupted by {signal_name(exc)}; {done} of {sweep.total} "
                      f"runs are done and in {out / 'results.parquet'} (run it again to resume)", exit_status(exc))
     except Exception as exc:
         return _fail(f"sweep failed: {type(exc).__name__}: {exc}; finished runs are in {out}", 1)

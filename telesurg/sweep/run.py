@@ -1,9 +1,14 @@
 """Running a sweep: every core locally (native threads, or processes for Python-only components) or Ray.
 
 The output folder holds ``sweep.json`` (what the spec expanded to, with its
-fingerprint), ``sweep.toml`` (the spec as given), the journal and tables
+fingerprint), ``sweep.toml`` (the spec as given), the Parquet parts and tables
 (telesurg.sweep.table), and ``runs/<key>/`` for kept logs. Re-running the same
 spec into the same folder skips every finished run; a different spec is refused.
+
+Native runs go to threads that each take the next run when free, each thread
+keeping one MjData and repacking only what differs between its runs
+(telesurg.engine.native.RunSlot); runs with Python components go to processes,
+and to Ray, in batches, the sweep itself sent once per worker.
 Kept logs of failed runs are made by running them again with logging once
 the sweep is through (runs are deterministic, so the re-run is the run).
 """
@@ -16,17 +21,17 @@ import os
 import re
 import socket
 import sys
+import threading
 import time
 from collections.abc import Callable
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, ThreadPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from telesurg.config import shown
 from telesurg.outputs import check_output_dir, make_output_dir, short_text, write_text_atomic
-from telesurg.scenario import scenario_from_dict
-from telesurg.sweep.spec import Run, Sweep, SweepError
-from telesurg.sweep.table import Journal, make_row, write_tables
+from telesurg.sweep.spec import Sweep, SweepError
+from telesurg.sweep.table import ResultStore, summary_row, write_tables
 
 SWEEP_JSON = "sweep.json"
 SPEC_COPY = "sweep.toml"
@@ -72,70 +77,154 @@ def prepare_output(sweep: Sweep, out_dir: str | Path, spec_text: str | None = No
     return out
 
 
-def log_dir(out: Path, run: Run) -> Path:
-    return out / RUNS / run.key[:16]
+def log_dir(out: Path, key: str) -> Path:
+    """Where a run's kept log goes: runs/ and the first 16 hex digits of its key."""
+    return out / RUNS / key[:16]
 
 
-# -- the work done for one run, wherever it runs --------------------------------------------------
+# -- the work done for runs, wherever they run ----------------------------------------------------
 
-def _simulate(scenario, log: Path | None, callback_installed: bool) -> dict:
+def _simulate(scenario, log: Path | None, callback_installed: bool, slot=None) -> dict:
     from telesurg.runner import simulate
 
     result = simulate(scenario, log, progress=False, scene=log is not None,
-                      callback_installed=callback_installed, overlap=False)
+                      callback_installed=callback_installed, overlap=False, slot=slot)
     return result.summary()
 
 
-def _process_run(scenario_json: str, log: str | None) -> dict:
-    """In a worker process: one run from its resolved scenario (Python-only components)."""
-    return _simulate(scenario_from_dict(json.loads(scenario_json)), Path(log) if log else None, False)
+def run_indices(sweep: Sweep, indices: list[int], logs: list[str | None], callback_installed: bool,
+                slot=None, done: Callable[[int, dict], None] | None = None) -> list[dict]:
+    """Runs of the sweep one after another on this thread (their scenarios built here, already validated).
+
+    With ``slot`` (telesurg.engine.native.RunSlot) native runs reuse one MjData and repack only
+    what differs from the run before.
+    """
+    out = []
+    for i, log in zip(indices, logs):
+        scenario = sweep.scenario(i, check=False)
+        native = callback_installed and scenario.simulation.engine == "native"
+        summary = _simulate(scenario, Path(log) if log else None, native, slot if native else None)
+        if done is not None:
+            done(i, summary)
+        else:
+            out.append(summary)
+    return out
 
 
-def _ray_batch(scenario_jsons: list[str], logs: list[str | None]) -> list[dict]:
-    """In a Ray worker: runs on the native engine, one after another (each worker is one core)."""
-    from telesurg.engine.native import callback
+_WORKER_SWEEP: list[Sweep] = []
+
+
+def _process_init(sweep: Sweep) -> None:
+    _WORKER_SWEEP[:] = [sweep]
+
+
+def _process_batch(indices: list[int], logs: list[str | None]) -> list[dict]:
+    """In a worker process (Python-only components): a batch of runs of the sweep it was started with."""
+    return run_indices(_WORKER_SWEEP[0], indices, logs, False)
+
+
+def _ray_batch(sweep: Sweep, indices: list[int], logs: list[str | None]) -> list[dict]:
+    """In a Ray worker: a batch of runs, one after another (each worker is one core)."""
+    from telesurg.engine.native import RunSlot, callback
     from telesurg.runner import installed
 
-    scenarios = [scenario_from_dict(json.loads(s)) for s in scenario_jsons]
-    if all(s.simulation.engine == "native" for s in scenarios):
+    if _native(sweep):
         with installed(callback()):
-            return [_simulate(s, Path(log) if log else None, True) for s, log in zip(scenarios, logs)]
-    return [_simulate(s, Path(log) if log else None, False) for s, log in zip(scenarios, logs)]
+            return run_indices(sweep, indices, logs, True, RunSlot())
+    return run_indices(sweep, indices, logs, False)
 
 
 # -- backends --------------------------------------------------------------------------------------
 
-def _run_local(todo: list[Run], logs: list[Path | None], jobs: int, done: Callable[[Run, dict], None]) -> None:
-    native = all(r.scenario.simulation.engine == "native" for r in todo)
-    if native:
-        from telesurg.engine.native import callback
-        from telesurg.runner import installed
+def _native(sweep: Sweep) -> bool:
+    """Every run is on the native engine with built-in components: no axis changes the engine or names a
+    component of the user's (``package.module:Class``)."""
+    from telesurg.scenario import is_import_path
 
-        with installed(callback()), ThreadPoolExecutor(jobs, thread_name_prefix="telesurg-sweep") as pool:
-            futures = {pool.submit(_simulate, r.scenario, log, True): r for r, log in zip(todo, logs)}
-            _collect(futures, done, pool)
-    else:
-        with ProcessPoolExecutor(jobs) as pool:
-            futures = {pool.submit(_process_run, r.scenario.to_json(), str(log) if log else None): r
-                       for r, log in zip(todo, logs)}
-            _collect(futures, done, pool)
+    base = sweep.base_scenario
+    if base.simulation.engine != "native" or base.python_components():
+        return False
+    for axis in sweep.axes:
+        if "simulation.engine" in axis.keys:
+            return False
+        settings = axis.values if axis.cases is None else [v for case in axis.cases.values() for v in case.values()]
+        if any(isinstance(v, str) and is_import_path(v) for v in settings):
+            return False
+    return True
 
 
-def _collect(futures: dict[Future, Run], done, pool) -> None:
+def _run_threads(sweep: Sweep, todo: list[int], logs: list[str | None], jobs: int, done) -> None:
+    """Native runs on ``jobs`` threads, each taking the next run when it is free, on its own RunSlot.
+
+    mj_step releases the GIL, so the threads step in parallel; a KeyboardInterrupt in this
+    thread lets each finish its run in flight and start no other.
+    """
+    from telesurg.engine.native import RunSlot, callback
+    from telesurg.runner import installed
+
+    work = iter(list(zip(todo, logs)))
+    lock, stop = threading.Lock(), threading.Event()
+    failures: list[BaseException] = []
+
+    def worker() -> None:
+        slot = RunSlot()
+        try:
+            while not stop.is_set():
+                with lock:
+                    item = next(work, None)
+                if item is None:
+                    return
+                run_indices(sweep, [item[0]], [item[1]], True, slot, done)
+        except BaseException as exc:  # noqa: BLE001 - handed to the main thread, which raises it
+            failures.append(exc)
+            stop.set()
+
+    with installed(callback()):
+        threads = [threading.Thread(target=worker, name=f"telesurg-sweep-{k}", daemon=True) for k in range(jobs)]
+        for t in threads:
+            t.start()
+        try:
+            for t in threads:
+                while t.is_alive():
+                    t.join(0.25)
+        finally:
+            stop.set()
+            for t in threads:
+                t.join()
+    if failures:
+        raise failures[0]
+
+
+def _run_processes(sweep: Sweep, todo: list[int], logs: list[str | None], jobs: int, done) -> None:
+    batches = _batches(todo, logs, jobs)
+    with ProcessPoolExecutor(jobs, initializer=_process_init, initargs=(sweep,)) as pool:
+        futures = {pool.submit(_process_batch, b, lg): b for b, lg in batches}
+        _collect(futures, done, pool)
+
+
+def _batches(todo: list[int], logs: list[str | None], workers: int, largest: int = 256):
+    """Runs in batches for workers that each pay a fixed cost per batch (a process call, a Ray task)."""
+    size = max(1, min(largest, len(todo) // (4 * max(1, workers)) or 1))
+    return [(todo[k:k + size], logs[k:k + size]) for k in range(0, len(todo), size)]
+
+
+def _collect(futures: dict[Future, list[int]], done, pool) -> None:
     pending = set(futures)
     try:
         while pending:
             finished, pending = wait(pending, timeout=0.25, return_when=FIRST_COMPLETED)
             for f in finished:
-                done(futures[f], f.result())
+                for i, summary in zip(futures[f], f.result()):
+                    done(i, summary)
     except BaseException:
         for f in pending:
             f.cancel()
-        # The runs in flight finish (a thread cannot be stopped) and are kept; nothing new starts.
+        # The batches in flight finish and are kept; nothing new starts.
         for f in pending:
             if not f.cancelled():
                 try:
-                    done(futures[f], f.result())
+                    for i, summary in zip(futures[f], f.result()):
+                        done(i, summary)
                 except Exception:
                     pass
         raise
@@ -176,24 +265,20 @@ def connect_ray(address: str | None, timeout: float = 5.0) -> None:
         raise SweepError(f"{label}: cannot connect ({type(exc).__name__}: {short_text(str(exc), 200)})") from None
 
 
-def _run_ray(todo: list[Run], logs: list[Path | None], done) -> None:
+def _run_ray(sweep: Sweep, todo: list[int], logs: list[str | None], done) -> None:
     import ray
 
     remote = ray.remote(_ray_batch)
     cpus = max(1, int(ray.cluster_resources().get("CPU", 1)))
-    size = max(1, min(32, len(todo) // (4 * cpus) or 1))
-    tasks = {}
-    for i in range(0, len(todo), size):
-        batch = todo[i:i + size]
-        ref = remote.remote([r.scenario.to_json() for r in batch], [str(x) if x else None for x in logs[i:i + size]])
-        tasks[ref] = batch
+    shared = ray.put(sweep)  # once, not once per task
+    tasks = {remote.remote(shared, batch, batch_logs): batch for batch, batch_logs in _batches(todo, logs, cpus)}
     pending = list(tasks)
     try:
         while pending:
             ready, pending = ray.wait(pending, num_returns=1, timeout=0.25)
             for ref in ready:
-                for run, summary in zip(tasks[ref], ray.get(ref)):
-                    done(run, summary)
+                for i, summary in zip(tasks[ref], ray.get(ref)):
+                    done(i, summary)
     except BaseException:
         for ref in pending:
             ray.cancel(ref)
@@ -204,7 +289,7 @@ def _run_ray(todo: list[Run], logs: list[Path | None], done) -> None:
 
 def run_sweep(sweep: Sweep, out_dir: str | Path, *, jobs: int | None = None, ray: str | None | bool = False,
               progress: bool | None = None, spec_text: str | None = None) -> SweepOutcome:
-    """Run every run of the sweep not yet in its folder's journal; write the tables.
+    """Run every run of the sweep not yet in its folder's parts; write the tables.
 
     Args:
         ray: False for local cores; None or "" for a local Ray instance; an address for a cluster.
@@ -217,50 +302,52 @@ def run_sweep(sweep: Sweep, out_dir: str | Path, *, jobs: int | None = None, ray
     if ray is not False:
         connect_ray(ray or None)
     out = prepare_output(sweep, out_dir, spec_text)
-    journal = Journal(out)
-    finished = journal.read()
-    unique: dict[str, Run] = {}
-    for run in sweep.runs:
-        unique.setdefault(run.key, run)
-    todo = [r for r in unique.values() if r.key not in finished]
-    outcome = SweepOutcome(out, len(unique), len(unique) - len(todo))
+    store = ResultStore(out)
+    finished = store.finished()
+    keys = sweep.keys
+    todo = [i for i in range(sweep.total) if keys[i] not in finished]
+    outcome = SweepOutcome(out, sweep.total, sweep.total - len(todo))
     jobs = max(1, jobs or default_threads())
-    logs = [log_dir(out, r) if sweep.logs == "all" else None for r in todo]
+    logs = [str(log_dir(out, keys[i])) if sweep.logs == "all" else None for i in todo]
     bar = _progress(len(todo), progress)
     start = time.perf_counter()
+    counts = threading.Lock()
 
-    def done(run: Run, summary: dict) -> None:
-        journal.append(make_row(run.key, run.values, run.seed, summary))
-        outcome.ran += 1
-        outcome.failed += summary["status"] != "ok"
-        outcome.sim_seconds += summary["sim_time"]
+    def done(i: int, summary: dict) -> None:
+        store.add(summary_row(i, keys[i], summary))
+        with counts:
+            outcome.ran += 1
+            outcome.failed += summary["status"] != "ok"
+            outcome.sim_seconds += summary["sim_time"]
         if bar is not None:
             bar.update(1)
 
     try:
         if todo:
             if ray is not False:
-                _run_ray(todo, logs, done)
+                _run_ray(sweep, todo, logs, done)
+            elif _native(sweep):
+                _run_threads(sweep, todo, logs, jobs, done)
             else:
-                _run_local(todo, logs, jobs, done)
+                _run_processes(sweep, todo, logs, jobs, done)
         if sweep.logs == "failed":
-            rows = journal.read()
-            failed = [r for r in unique.values() if rows.get(r.key, {}).get("status", "ok") != "ok"
-                      and not (log_dir(out, r) / "run.mcap").is_file()]
-            for r in failed:  # deterministic: the re-run is the run, now with its log
-                _simulate(r.scenario, log_dir(out, r), False)
+            store.flush()
+            table = store.read()
+            failed = [] if table is None else [
+                i for i, status in zip(table.column("index").to_pylist(), table.column("status").to_pylist())
+                if status != "ok" and not (log_dir(out, keys[i]) / "run.mcap").is_file()]
+            for i in failed:  # deterministic: the re-run is the run, now with its log
+                _simulate(sweep.scenario(i, check=False), log_dir(out, keys[i]), False)
     except KeyboardInterrupt as exc:
         outcome.interrupted = exc
     finally:
         outcome.wall_seconds = time.perf_counter() - start
         if bar is not None:
             bar.close()
-        journal.close()
-        rows = journal.read()
-        ordered = [rows[r.key] for r in unique.values() if r.key in rows]
-        outcome.failed_in_all = sum(row["status"] != "ok" for row in ordered)
-        if ordered:
-            outcome.tables = write_tables(out, ordered)
+        store.flush()
+        outcome.tables = write_tables(out, store, sweep.columns())
+        table = store.read()
+        outcome.failed_in_all = 0 if table is None else sum(s != "ok" for s in table.column("status").to_pylist())
     if outcome.interrupted is not None:
         raise outcome.interrupted
     return outcome
@@ -273,4 +360,5 @@ def _progress(total: int, enabled: bool | None):
         return None
     from tqdm import tqdm
 
-    return tqdm(total=total, unit="run", desc="sweeping", dynamic_ncols=True, leave=False)
+    # tqdm's bar: done/total, elapsed<remaining (the ETA) and runs/s
+    return tqdm(total=total, unit="run", desc="sweeping", dynamic_ncols=True, leave=False, smoothing=0.1)

@@ -37,7 +37,7 @@ import itertools
 import json
 import math
 import tomllib
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -47,7 +47,14 @@ import numpy as np
 from telesurg.config import ConfigError, shown
 from telesurg.network.config import refill_preset
 from telesurg.provenance import scenario_hash
-from telesurg.scenario import Scenario, read_scenario_file, scenario_from_dict, with_overrides
+from telesurg.scenario import (
+    STRUCTURAL_KEYS,
+    Scenario,
+    read_scenario_file,
+    replace_keys,
+    scenario_from_dict,
+    with_overrides,
+)
 
 Logs = Literal["none", "failed", "all"]
 DISTRIBUTIONS = ("uniform", "loguniform", "choice")
@@ -76,36 +83,173 @@ class Axis:
 
 @dataclass(frozen=True)
 class Run:
-    """One expanded run: its axis values, seed, scenario and the scenario's hash (its key)."""
+    """One run of a sweep: its place, axis values, seed, scenario and key."""
 
     values: dict[str, Any]
     seed: int | None
     scenario: Scenario
-    key: str  # sha256 of the resolved scenario (telesurg.provenance.scenario_hash)
+    key: str  # what identifies it: see Sweep.key
+    index: int = 0  # its place in the sweep's order
 
 
-@dataclass(frozen=True)
+class Runs(Sequence[Run]):
+    """A sweep's runs, each made when asked for: a 100,000-run sweep never holds 100,000 scenarios."""
+
+    def __init__(self, sweep: Sweep) -> None:
+        self.sweep = sweep
+
+    def __len__(self) -> int:
+        return self.sweep.total
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return [self[j] for j in range(*i.indices(len(self)))]
+        if not -len(self) <= i < len(self):
+            raise IndexError(i)
+        i %= len(self)
+        sweep = self.sweep
+        return Run(sweep.values(i), sweep.seed(i), sweep.scenario(i), sweep.keys[i], i)
+
+
+@dataclass(frozen=True, eq=False)
 class Sweep:
+    """An expanded sweep spec: the base scenario, its axes, and each run's place in them as columns.
+
+    Run i is grid point ``i // (n_random * repeats)`` (the grid's last axis varying fastest),
+    random point ``(i // repeats) % n_random`` and repeat ``i % repeats``. Its scenario is made
+    when asked for (:meth:`scenario`), from the base scenario with only the run's keys set
+    (telesurg.scenario.replace_keys).
+    """
+
     path: Path | None
     base: str
     logs: Logs
     repeats: int
     axes: tuple[Axis, ...]
-    runs: tuple[Run, ...] = field(repr=False)
+    base_data: dict[str, Any] = field(repr=False)  # the base's TOML data with [set] applied
+    base_scenario: Scenario = field(repr=False)
+    n_random: int = 1
+    kept: frozenset[str] = frozenset()  # the channel keys [set] gave (a preset axis keeps them)
+    keys: tuple[str, ...] = field(default=(), repr=False)
+
+    @property
+    def grid(self) -> tuple[Axis, ...]:
+        return tuple(a for a in self.axes if a.kind == "grid")
+
+    @property
+    def random_axes(self) -> tuple[Axis, ...]:
+        return tuple(a for a in self.axes if a.kind == "random")
+
+    @property
+    def grid_shape(self) -> tuple[int, ...]:
+        return tuple(len(a.values) for a in self.grid)
+
+    @property
+    def total(self) -> int:
+        return math.prod(self.grid_shape) * self.n_random * self.repeats
+
+    @property
+    def runs(self) -> Runs:
+        return Runs(self)
+
+    def place(self, i: int) -> tuple[tuple[int, ...], int, int]:
+        """(index of each grid axis's value, random point, repeat) of run i."""
+        point, repeat = divmod(i, self.repeats)
+        g, r = divmod(point, self.n_random)
+        return tuple(int(k) for k in np.unravel_index(g, self.grid_shape)) if self.grid else (), r, repeat
+
+    def seed(self, i: int) -> int | None:
+        return i % self.repeats if self.repeats > 1 else None
+
+    def values(self, i: int) -> dict[str, Any]:
+        """Run i's value on every axis (a cases axis: the case's name)."""
+        grid, r, _ = self.place(i)
+        out = {a.name: a.values[k] for a, k in zip(self.grid, grid)}
+        out.update({a.name: a.values[r] for a in self.random_axes})
+        return out
+
+    def assigned(self, i: int) -> dict[str, tuple[str, Any]]:
+        """The scenario keys run i sets: key -> (the axis that sets it, the value)."""
+        grid, r, repeat = self.place(i)
+        assigned: dict[str, tuple[str, Any]] = {}
+        for axis, k in zip(self.grid, grid):
+            for key, setting in axis.assignments(axis.values[k]):
+                assigned[key] = (f"grid {axis.name}", setting)
+        for axis in self.random_axes:
+            assigned[axis.name] = (f"random {axis.name}", axis.values[r])
+        if self.repeats > 1:
+            assigned["channel.seed"] = ("repeats", repeat)
+        return assigned
+
+    def scenario(self, i: int, check: bool = True) -> Scenario:
+        """Run i's scenario, validated (``check=False``: built again, once validated)."""
+        assigned = self.assigned(i)
+        values = {key: value for key, (_, value) in assigned.items()}
+        try:
+            if STRUCTURAL_KEYS.isdisjoint(values):
+                return replace_keys(self.base_scenario, values, check=check)
+            return scenario_from_dict(_assigned_data(self.base_data, values, self.kept))
+        except ConfigError as exc:
+            named = [(k, a) for k, a in assigned.items() if k in str(exc)] or list(assigned.items())
+            where = "; ".join(f"{axis} = {shown(value)}" for _, (axis, value) in named)
+            raise SweepError(f"{where}: {exc}") from None
+
+    def columns(self) -> dict[str, list]:
+        """The table of run parameters: each run's key, seed and value on every axis, as columns."""
+        n = self.total
+        index = np.arange(n)
+        point, repeat = np.divmod(index, self.repeats)
+        g, r = np.divmod(point, self.n_random)
+        out: dict[str, list] = {"run": list(self.keys), "seed": (repeat.tolist() if self.repeats > 1 else [None] * n)}
+        if self.grid:
+            for axis, k in zip(self.grid, np.unravel_index(g, self.grid_shape)):
+                out[axis.name] = _take(axis.values, k)
+        for axis in self.random_axes:
+            out[axis.name] = _take(axis.values, r)
+        return out
 
     @property
     def fingerprint(self) -> str:
         """What makes a results folder this sweep's: its runs' keys and its log policy."""
         h = hashlib.sha256(self.logs.encode())
-        for run in self.runs:
-            h.update(run.key.encode())
+        for key in self.keys:
+            h.update(key.encode())
         return h.hexdigest()
 
     def describe(self) -> dict:
         return {"base": self.base, "logs": self.logs, "repeats": self.repeats, "fingerprint": self.fingerprint,
-                "runs": len(self.runs),
+                "runs": self.total, "key": KEY_DEFINITION,
                 "axes": [{"name": a.name, "keys": list(a.keys), "kind": a.kind,
                           "values": list(a.values) if a.kind == "grid" else None} for a in self.axes]}
+
+
+KEY_DEFINITION = ("sha256 of the base scenario's hash (sha256 of its resolved canonical JSON) and the run's "
+                  "(key, value) assignments")
+
+
+def _take(values: tuple, index: np.ndarray) -> list:
+    """values[index] for an index array, keeping Python values (a number stays an int or a float)."""
+    return [values[k] for k in index.tolist()]
+
+
+def _assigned_data(base: dict[str, Any], values: dict[str, Any], kept: frozenset[str]) -> dict[str, Any]:
+    """The base's TOML data with the run's keys set (for a key that changes how others are read)."""
+    data = json.loads(json.dumps(base))
+    if "channel.preset" in values and isinstance(data.get("channel"), dict):
+        # An axis naming a network means that network, whatever delays the base writes out.
+        given = {k.partition(".")[2] for k in values if k.startswith("channel.")}
+        data["channel"] = refill_preset(data["channel"], given | set(kept))
+    for key, value in values.items():
+        parts = key.split(".")
+        if len(parts) < 2 or not all(parts):
+            raise ConfigError(f"{shown(key)} is not a scenario key (section.key)")
+        table = data
+        for part in parts[:-1]:
+            table = table.setdefault(part, {})
+            if not isinstance(table, dict):
+                raise ConfigError(f"{shown(key)} is not a scenario key")
+        table[parts[-1]] = value
+    return data
 
 
 def _flatten(table: Mapping[str, Any], stop, prefix: str = "") -> list[tuple[str, Any]]:
@@ -192,7 +336,7 @@ def _cases_axis(name: str, value: Mapping[str, Any]) -> Axis:
     return Axis(name, keys, tuple(flat), "grid", flat)
 
 
-def _random_axes(random: Any) -> tuple[list[Axis], int]:
+def _random_axes(random: Any, runs_per_point: int = 1, max_runs: int = DEFAULT_MAX_RUNS) -> tuple[list[Axis], int]:
     if not isinstance(random, Mapping):
         raise SweepError(f"[random]: expected a table, got {shown(random)}")
     n, seed = random.get("n"), random.get("seed", 0)
@@ -200,6 +344,8 @@ def _random_axes(random: Any) -> tuple[list[Axis], int]:
         raise SweepError(f"random.n = {shown(n)}: expected an integer >= 1")
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise SweepError(f"random.seed = {shown(seed)}: expected an integer >= 0")
+    if n * runs_per_point > max_runs:  # before drawing n values
+        raise SweepError(f"the spec expands to {n * runs_per_point:,} runs, more than --max-runs {max_runs:,}")
     rng = np.random.default_rng(seed)
     axes = []
     for name, spec in _flatten({k: v for k, v in random.items() if k not in ("n", "seed")}, _is_distribution):
@@ -257,35 +403,72 @@ def load_sweep(path: str | Path | None = None, data: Mapping[str, Any] | None = 
     if not isinstance(data.get("set", {}), Mapping):
         raise SweepError(f"[set]: expected a table of keys, got {shown(data['set'])}")
     grid = _grid_axes(data.get("grid", {}))
-    random_axes, n_random = _random_axes(data["random"]) if "random" in data else ([], 1)
+    per_point = math.prod(len(a.values) for a in grid) * repeats
+    random_axes, n_random = _random_axes(data["random"], per_point, max_runs) if "random" in data else ([], 1)
     total = math.prod(len(a.values) for a in grid) * n_random * repeats
     if total > max_runs:
         raise SweepError(f"the spec expands to {total:,} runs, more than --max-runs {max_runs:,}")
     base_data = resolve_base(base, spec_dir)
     try:
         base_data = with_overrides(json.loads(json.dumps(base_data)), _toml_overrides(data.get("set", {})))
-        scenario_from_dict(base_data)
+        base_scenario = scenario_from_dict(base_data)
     except ConfigError as exc:
         raise SweepError(f"base {shown(base)} with [set]: {exc}") from None
     set_channel = data.get("set", {}).get("channel", {})
-    kept = set(set_channel) if isinstance(set_channel, Mapping) else set()  # channel keys [set] gave
-    runs = []
-    grid_points = itertools.product(*(a.values for a in grid)) if grid else [()]
-    for point in grid_points:
-        for r in range(n_random):
-            for seed in range(repeats):
-                values, assigned = {}, {}
-                for axis, value in zip(grid, point):
-                    values[axis.name] = value
-                    for key, setting in axis.assignments(value):
-                        assigned[key] = (f"grid {axis.name}", setting)
-                for axis in random_axes:
-                    values[axis.name] = axis.values[r]
-                    assigned[axis.name] = (f"random {axis.name}", axis.values[r])
-                if repeats > 1:
-                    assigned["channel.seed"] = ("repeats", seed)
-                runs.append(_expand(base_data, values, assigned, seed if repeats > 1 else None, kept))
-    return Sweep(Path(path) if path else None, base, logs, repeats, tuple(grid + random_axes), tuple(runs))
+    kept = frozenset(set_channel) if isinstance(set_channel, Mapping) else frozenset()  # channel keys [set] gave
+    axes = tuple(grid + random_axes)
+    _refuse_shared_keys(axes, repeats)
+    sweep = Sweep(Path(path) if path else None, base, logs, repeats, axes, base_data, base_scenario, n_random, kept)
+    object.__setattr__(sweep, "keys", _keys(sweep))
+    _validate(sweep)
+    return sweep
+
+
+def _refuse_shared_keys(axes: tuple[Axis, ...], repeats: int) -> None:
+    """A key set by two axes (or by an axis and repeats) would leave one of them unused: refused."""
+    owner: dict[str, str] = {}
+    if repeats > 1:
+        owner["channel.seed"] = "repeats"
+    for axis in axes:
+        for key in axis.keys:
+            if key in owner:
+                raise SweepError(f"{axis.kind} {axis.name}: sets {key}, which {owner[key]} sets too; each key may "
+                                 "be set by one axis only (link keys with {keys = [...], values = [...]})")
+            owner[key] = f"{axis.kind} {axis.name}"
+
+
+def _fragments(axis: Axis) -> list[str]:
+    """Each value's (key, value) assignments as canonical JSON, once per value (not per run)."""
+    return [json.dumps(axis.assignments(v), sort_keys=True, separators=(",", ":")) for v in axis.values]
+
+
+def _keys(sweep: Sweep) -> tuple[str, ...]:
+    """Every run's key (KEY_DEFINITION): sha256 of the base's hash and the run's assignments, in order."""
+    base = hashlib.sha256(scenario_hash(sweep.base_scenario).encode())
+    grid = [_fragments(a) for a in sweep.grid]
+    random = [_fragments(a) for a in sweep.random_axes]
+    keys = []
+    for point in itertools.product(*(range(len(f)) for f in grid)):
+        head = "|".join(f[k] for f, k in zip(grid, point))
+        for r in range(sweep.n_random):
+            text = head + "|" + "|".join(f[r] for f in random)
+            for repeat in range(sweep.repeats):
+                h = base.copy()
+                h.update(f"{text}|{repeat if sweep.repeats > 1 else ''}".encode())
+                keys.append(h.hexdigest())
+    return tuple(keys)
+
+
+def _validate(sweep: Sweep) -> None:
+    """Build every run's scenario once before anything runs; SweepError names the first bad one.
+
+    channel.seed, which repeats sets, enters no check across keys: each point is checked with its
+    first seed, and the last seed once.
+    """
+    for i in range(0, sweep.total, sweep.repeats):
+        sweep.scenario(i)
+    if sweep.repeats > 1:
+        sweep.scenario(sweep.repeats - 1)
 
 
 def _toml_overrides(table: Any) -> list[str]:
@@ -297,29 +480,3 @@ def _toml(value: Any) -> str:
     from telesurg.scenario import toml_value
 
     return toml_value(value)
-
-
-def _expand(base: dict[str, Any], values: dict[str, Any], assigned: dict[str, tuple[str, Any]],
-            seed: int | None, kept: set[str] = frozenset()) -> Run:
-    data = json.loads(json.dumps(base))
-    if "channel.preset" in assigned and isinstance(data.get("channel"), dict):
-        # An axis naming a network means that network, whatever delays the base writes out.
-        given = {k.partition(".")[2] for k in assigned if k.startswith("channel.")}
-        data["channel"] = refill_preset(data["channel"], given | kept)
-    for key, (axis, value) in assigned.items():
-        parts = key.split(".")
-        if len(parts) < 2 or not all(parts):
-            raise SweepError(f"{axis}: {shown(key)} is not a scenario key (section.key)")
-        table = data
-        for part in parts[:-1]:
-            table = table.setdefault(part, {})
-            if not isinstance(table, dict):
-                raise SweepError(f"{axis}: {shown(key)} is not a scenario key")
-        table[parts[-1]] = value
-    try:
-        scenario = scenario_from_dict(data)
-    except ConfigError as exc:
-        named = [(k, a) for k, a in assigned.items() if k in str(exc)] or list(assigned.items())
-        where = "; ".join(f"{axis} = {shown(value)}" for _, (axis, value) in named)
-        raise SweepError(f"{where}: {exc}") from None
-    return Run(values, seed, scenario, scenario_hash(scenario))
