@@ -2,7 +2,8 @@
 
 One native callback serves every run (its state is each run's own
 ``MjData.userdata``), and ``mj_step(m, d, nstep)`` releases the GIL, so a
-thread pool steps several runs truly in parallel. Each run is the same as
+thread pool steps several runs truly in parallel; each thread reuses one
+MjData from run to run (telesurg.engine.native.RunSlot). Each run is the same as
 running it alone: the same kernels over its own MjData, so its summary and
 log are bit-identical to ``telesurg run``'s (wall times aside).
 
@@ -42,7 +43,9 @@ def run_many(scenarios: Sequence[Scenario], *, threads: int | None = None,
     Raises:
         ValueError: a scenario is not on the native engine.
     """
-    from telesurg.engine.native import callback
+    import threading
+
+    from telesurg.engine.native import RunSlot, callback
 
     for i, s in enumerate(scenarios):
         if s.simulation.engine != "native":
@@ -52,10 +55,13 @@ def run_many(scenarios: Sequence[Scenario], *, threads: int | None = None,
     if len(dirs) != len(scenarios):
         raise ValueError(f"{len(dirs)} out_dirs for {len(scenarios)} scenarios")
     threads = max(1, threads or default_threads())
+    local = threading.local()  # each thread's RunSlot: its MjData, reused from run to run
 
     def one(i: int) -> dict:
+        if not hasattr(local, "slot"):
+            local.slot = RunSlot()
         result = simulate(scenarios[i], dirs[i], progress=False, scene=scene, callback_installed=True,
-                          overlap=False)
+                          overlap=False, slot=local.slot)
         summary = result.summary()
         if on_done is not None:
             on_done(i, summary)

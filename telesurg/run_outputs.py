@@ -10,6 +10,7 @@ person's commands all see the same channels.
 
 - :class:`LiveServer`: Foxglove's WebSocket server on the run's channels (``--live``);
 - :class:`McapLog`: run.mcap (telesurg.mcaplog), then summary.json beside it;
+- :class:`Signals`: /telesurg/state's fields as arrays in memory (the Python API);
 - :class:`Scene`: the Foxglove 3D scene and events (telesurg.foxglove_scene);
 - :class:`Operator`: a person at the master (telesurg.teleop's session);
 - :class:`Pacing`: sim time held to a rate of wall time (``--realtime``);
@@ -24,6 +25,8 @@ import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
+
+import numpy as np
 
 from telesurg.engine.rows import Sample, StateEncoder
 from telesurg.mcaplog import FLUSH_INTERVAL, StateLogWriter, model_binary
@@ -137,6 +140,40 @@ class McapLog(Output):
 
     def write_summary(self, summary: dict) -> None:
         Path(self.files["summary"]).write_text(json.dumps(summary, indent=2) + "\n")
+
+
+class Signals(Output):
+    """/telesurg/state's fields as arrays, collected in memory: what read_state_log gives for the log.
+
+    Each sampled row becomes the message the log would hold (telesurg.engine.rows.StateEncoder),
+    flattened the same way ("master.q", "energy.slave_in"...), so the arrays equal those read back
+    from run.mcap. ``t`` and ``fields`` are set when the run closes.
+    """
+
+    wants_rows = True
+
+    def __init__(self) -> None:
+        self.t = np.zeros(0)
+        self.fields: dict[str, np.ndarray] = {}
+        self._encoder = None
+        self._times: list[float] = []
+        self._columns: dict[str, list] = {}
+
+    def open(self, simulation) -> None:
+        self._encoder = encoder_of(simulation.run)
+
+    def rows(self, rows, events, final: bool) -> None:
+        from telesurg.mcaplog import _flatten
+
+        message, columns = self._encoder.message, self._columns
+        for row in rows:
+            msg = message(row)
+            self._times.append(float(msg["t"]))
+            _flatten(msg, columns)
+
+    def close(self, simulation, status: str, message: str, end_t: float) -> None:
+        self.t = np.asarray(self._times, dtype=float)
+        self.fields = {k: np.asarray(v, dtype=float) for k, v in self._columns.items()}
 
 
 class Scene(Output):

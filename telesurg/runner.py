@@ -156,8 +156,8 @@ class Simulation:
         self.outputs = list(outputs)
         self.log = next((o for o in self.outputs if isinstance(o, McapLog)), None)
         self.chunk = chunk
-        self.run = make_run(scenario, rows=self.log is not None, plant=plant, chunk=chunk, operator=operator,
-                            slot=slot)
+        rows = self.log is not None or any(getattr(o, "wants_rows", False) for o in self.outputs)
+        self.run = make_run(scenario, rows=rows, plant=plant, chunk=chunk, operator=operator, slot=slot)
         # A logged native run steps the next chunk on a worker thread (mj_step releases the GIL) while
         # this thread encodes and writes the last one: the log costs a second core, not time.
         self.overlap = overlap and self.log is not None and self.run.engine == "native" and chunk == CHUNK
@@ -319,6 +319,7 @@ def simulate(
     live_host: str = "127.0.0.1",
     operator=None,
     slot=None,
+    signals=None,
 ) -> RunResult:
     """Run a scenario to its end (or divergence); log to out_dir/run.mcap if given.
 
@@ -343,6 +344,8 @@ def simulate(
             summary goes into summary.json as "operator".
         slot: a telesurg.engine.native.RunSlot: the run reuses its MjData and repacks its last
             buffer (many short runs on one thread; native engine only, the result is the same).
+        signals: a telesurg.run_outputs.Signals: it collects /telesurg/state's fields as arrays, in
+            memory, with or without a log (the Python API's telesurg.run).
     """
     from telesurg.run_outputs import ChunkHook, LiveServer, McapLog, Operator, Pacing, Progress, Scene
 
@@ -360,6 +363,8 @@ def simulate(
         outputs.append(McapLog(out_dir, operator.metadata() if operator is not None else None))
         if scene:
             outputs.append(Scene())
+    if signals is not None:
+        outputs.append(signals)
     outputs.append(Progress(progress))
     if realtime is not None:
         outputs.append(Pacing(realtime, notify))

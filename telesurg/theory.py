@@ -143,3 +143,73 @@ def theorem2_bound(scenario: Scenario, omega: float = 0.5, beta_m: float | None 
     radius = 2.0 * alpha_1 / (kmin * omega) if kmin > 0 else math.inf
     return UltimateBound(p_min, p_max, kmin, alpha_1, omega, beta_m, beta_s, operator_active,
                          tissue_active, sigma, radius, math.sqrt(p_max / p_min) * radius)
+
+
+# -- analytic stability conditions under delay, for a sweep's maps ----------------------------------
+
+@dataclass(frozen=True)
+class StabilityCondition:
+    """A law's delay-independent stability (or passivity) condition as a margin: >= 1 holds.
+
+    ``keys``: the scenario keys it reads (gains and the configured one-way delays T_f, T_b);
+    ``margin(values)`` takes them as numbers or arrays (broadcast) and returns the margin, or None
+    where the condition draws no boundary (per-joint gains that differ; a gain derived from the delays).
+    """
+
+    law: str
+    keys: tuple[str, ...]
+    label: str
+    margin: object  # Callable[[Mapping[str, Any]], np.ndarray | None]
+
+
+def _one_gain(value):
+    """A gain as one number or array; None for per-joint values that differ (no single boundary)."""
+    if value is None:
+        return None
+    if isinstance(value, tuple):
+        return value[0] if len(set(value)) == 1 else None
+    return value
+
+
+def _round_trip(values) -> np.ndarray:
+    return np.asarray(values["channel.forward_delay"], dtype=float) + np.asarray(values["channel.backward_delay"],
+                                                                                 dtype=float)
+
+
+def pd_margin(values) -> np.ndarray | None:
+    """rho = 4 B^2 / (K^2 (T_f + T_b)^2) (Nuno et al. 2009; MODELS.md section 1, pd)."""
+    k, b = _one_gain(values["controller.pd.stiffness"]), _one_gain(values["controller.pd.damping"])
+    if k is None or b is None:
+        return None
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return 4.0 * np.asarray(b, dtype=float) ** 2 / (np.asarray(k, dtype=float) ** 2 * _round_trip(values) ** 2)
+
+
+def passive_pd_margin(values) -> np.ndarray | None:
+    """K_dis / ((T_f + T_b)/2 K_P) (Lee and Spong 2006; MODELS.md section 1, passive_pd). None when
+    K_dis is derived from the configured delays: then it is 1 at every point."""
+    k_p = _one_gain(values["controller.passive_pd.stiffness"])
+    k_dis = _one_gain(values["controller.passive_pd.dissipation"])
+    if k_p is None or k_dis is None:
+        return None
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.asarray(k_dis, dtype=float) / (0.5 * _round_trip(values) * np.asarray(k_p, dtype=float))
+
+
+#: The laws with an analytic condition a stability map draws as its boundary (margin = 1).
+STABILITY = {
+    "pd": StabilityCondition("pd", ("controller.pd.stiffness", "controller.pd.damping", "channel.forward_delay",
+                                    "channel.backward_delay"), "Nuno et al.: 4 B² = K² (T_f + T_b)²", pd_margin),
+    "passive_pd": StabilityCondition(
+        "passive_pd", ("controller.passive_pd.stiffness", "controller.passive_pd.dissipation",
+                       "channel.forward_delay", "channel.backward_delay"),
+        "Lee and Spong: K_dis = (T_f + T_b) K_P / 2", passive_pd_margin),
+}
+
+
+def scenario_value(scenario: Scenario, key: str):
+    """The value of a dotted scenario key (``section.key`` or ``section.table.key``)."""
+    value = scenario
+    for part in key.split("."):
+        value = getattr(value, part)
+    return value

@@ -6,7 +6,22 @@
 - :mod:`~telesurg.sweep.report`: stability maps, line and box plots, the league table of laws.
 """
 
+import sys
+import types
+
 from telesurg.sweep.run import SweepOutcome, run_sweep
 from telesurg.sweep.spec import Sweep, SweepError, load_sweep
 
 __all__ = ["Sweep", "SweepError", "SweepOutcome", "load_sweep", "run_sweep"]
+
+
+class _CallableSweep(types.ModuleType):
+    """``telesurg.sweep(spec, out=None, ...)`` is telesurg.api.sweep; the package is still the package."""
+
+    def __call__(self, spec, out=None, **options):
+        from telesurg.api import sweep
+
+        return sweep(spec, out, **options)
+
+
+sys.modules[__name__].__class__ = _CallableSweep

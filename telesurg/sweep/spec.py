@@ -220,7 +220,8 @@ class Sweep:
         return {"base": self.base, "logs": self.logs, "repeats": self.repeats, "fingerprint": self.fingerprint,
                 "runs": self.total, "key": KEY_DEFINITION,
                 "axes": [{"name": a.name, "keys": list(a.keys), "kind": a.kind,
-                          "values": list(a.values) if a.kind == "grid" else None} for a in self.axes]}
+                          "values": list(a.values) if a.kind == "grid" else None} for a in self.axes],
+                "base_scenario": json.loads(self.base_scenario.to_json())}
 
 
 KEY_DEFINITION = ("sha256 of the base scenario's hash (sha256 of its resolved canonical JSON) and the run's "

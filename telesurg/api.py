@@ -1,0 +1,175 @@
+"""The Python API: runs, many runs and sweeps from a notebook, as arrays and tables.
+
+    import telesurg
+
+    result = telesurg.run("satellite", controller__law="pd", simulation__duration=5.0)
+    result.summary["sync_error"]["rms"], result.t, result["master.q"]      # no file written
+
+    table = telesurg.run_many([scenario_a, scenario_b], jobs=2)          # pyarrow.Table, a row each
+    table = telesurg.sweep("delay-gain-map")                             # pyarrow.Table, a row a run
+    scenario = telesurg.make_scenario("paper", channel__forward_delay=0.2)  # a validated Scenario
+
+Overrides are scenario keys, written with ``__`` for the dots (``controller__pd__stiffness=50``), or
+given whole as ``overrides={"controller.pd.stiffness": 50}``; they are validated as ``--set`` is.
+Bad input raises telesurg.config.ConfigError (a ValueError) with the same one line the CLI prints.
+"""
+
+from __future__ import annotations
+
+import json
+import tempfile
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from telesurg.scenario import Scenario, ScenarioError
+
+
+@dataclass(frozen=True)
+class Result:
+    """One run: its summary.json as a dict, and /telesurg/state's fields as arrays (time along axis 0).
+
+    ``signals`` holds what :func:`telesurg.mcaplog.read_state_log` would read from the run's log,
+    under the same names ("master.q", "slave.tip", "sync_error", "tissue_force", "energy.slave_in"...);
+    ``result[name]`` is ``result.signals[name]``.
+    """
+
+    scenario: Scenario
+    summary: dict[str, Any]
+    t: np.ndarray
+    signals: dict[str, np.ndarray] = field(repr=False)
+    out: Path | None = None  # the folder of run.mcap and summary.json, when one was asked for
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        try:
+            return self.signals[name]
+        except KeyError:
+            raise KeyError(f"{name!r}: not a logged signal; the run has {', '.join(sorted(self.signals))}") from None
+
+    @property
+    def status(self) -> str:
+        return self.summary["status"]
+
+
+def _keys(overrides: Mapping[str, Any] | None, keywords: Mapping[str, Any]) -> dict[str, Any]:
+    keys = dict(overrides or {})
+    keys.update({name.replace("__", "."): value for name, value in keywords.items()})
+    for key in keys:
+        if "." not in key:
+            raise ScenarioError(f"{key}: not a scenario key; write section__key=value (controller__law=\"pd\") "
+                                "or overrides={\"section.key\": value}")
+    return keys
+
+
+def make_scenario(scenario: Scenario | str | Path | Mapping[str, Any] = "paper",
+             overrides: Mapping[str, Any] | None = None, **keywords: Any) -> Scenario:
+    """A validated scenario: a Scenario, a shipped name, a scenario file, or TOML-shaped data, with keys set."""
+    from telesurg.library import resolve
+    from telesurg.scenario import read_scenario_file, replace_keys, scenario_from_dict
+    from telesurg.sweep.spec import _assigned_data
+
+    keys = _keys(overrides, keywords)
+    if isinstance(scenario, Scenario):
+        data = json.loads(scenario.to_json())
+    elif isinstance(scenario, Mapping):
+        data = json.loads(json.dumps(scenario))
+    else:
+        path = Path(scenario)
+        data = read_scenario_file(path if path.suffix == ".toml" or path.is_file() else resolve(str(scenario)))
+    if not keys:
+        return scenario_from_dict(data)
+    from telesurg.scenario import STRUCTURAL_KEYS
+
+    if STRUCTURAL_KEYS.isdisjoint(keys):
+        return replace_keys(scenario_from_dict(data), keys)
+    return scenario_from_dict(_assigned_data(data, keys, frozenset()))
+
+
+def run(scenario_or_name: Scenario | str | Path | Mapping[str, Any] = "paper", out: str | Path | None = None, *,
+        overrides: Mapping[str, Any] | None = None, progress: bool = False, scene: bool = False,
+        **keywords: Any) -> Result:
+    """Run one scenario to its end; its summary and its logged signals, in memory.
+
+    Args:
+        out: also write run.mcap and summary.json there (default: no file at all).
+        overrides, keywords: scenario keys to set (see the module docstring).
+        scene: with ``out``, also log the Foxglove 3D scene.
+    """
+    from telesurg.run_outputs import Signals
+    from telesurg.runner import simulate
+
+    chosen = make_scenario(scenario_or_name, overrides, **keywords)
+    signals = Signals()
+    result = simulate(chosen, out, progress=progress, scene=scene and out is not None, signals=signals)
+    return Result(chosen, result.summary(), signals.t, signals.fields, Path(out) if out is not None else None)
+
+
+def summaries_table(summaries: Sequence[dict]):
+    """summary.json dicts as a pyarrow Table, one row each, flattened as a sweep's columns."""
+    from telesurg.sweep.table import flatten_summary, rows_table
+
+    rows = []
+    for s in summaries:
+        row = {"status": s["status"], "diverged_time": s.get("diverged_time"), "message": s["message"]}
+        row.update(flatten_summary(s))
+        rows.append(row)
+    return rows_table(rows)
+
+
+def run_many(scenarios: Sequence[Scenario | str | Mapping[str, Any]], jobs: int | None = None, *,
+             progress: bool = False):
+    """Run every scenario (native ones on ``jobs`` threads, each reusing its MjData); a pyarrow Table of
+    their summaries, a row each, in order."""
+    from telesurg.batch import run_many as many
+    from telesurg.runner import simulate
+
+    chosen = [s if isinstance(s, Scenario) else make_scenario(s) for s in scenarios]
+    native = [i for i, s in enumerate(chosen) if s.simulation.engine == "native" and not s.python_components()]
+    summaries: list[dict | None] = [None] * len(chosen)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(chosen), unit="run", desc="running", leave=False)
+
+    def done(k: int, summary: dict) -> None:
+        if bar is not None:
+            bar.update(1)
+
+    try:
+        for i, summary in zip(native, many([chosen[i] for i in native], threads=jobs, on_done=done)):
+            summaries[i] = summary
+        for i, s in enumerate(chosen):
+            if summaries[i] is None:
+                summaries[i] = simulate(s, None, progress=False, scene=False).summary()
+                done(i, summaries[i])
+    finally:
+        if bar is not None:
+            bar.close()
+    return summaries_table(summaries)
+
+
+def sweep(spec: str | Path | Mapping[str, Any], out: str | Path | None = None, *, jobs: int | None = None,
+          progress: bool = False, max_runs: int | None = None):
+    """Run a sweep spec (a file, a shipped name, or its TOML data as a dict); its results as a pyarrow Table.
+
+    Args:
+        out: the sweep's folder (resumable: finished runs are kept); default: a temporary one,
+            removed once the table is read.
+    """
+    from telesurg.sweep.run import run_sweep
+    from telesurg.sweep.spec import DEFAULT_MAX_RUNS, load_sweep, spec_path
+    from telesurg.sweep.table import read_table
+
+    limit = max_runs or DEFAULT_MAX_RUNS
+    loaded = load_sweep(data=spec, max_runs=limit) if isinstance(spec, Mapping) else \
+        load_sweep(spec_path(str(spec)), max_runs=limit)
+    if out is not None:
+        run_sweep(loaded, out, jobs=jobs, progress=progress)
+        return read_table(Path(out))
+    with tempfile.TemporaryDirectory(prefix="telesurg-sweep-") as folder:
+        run_sweep(loaded, Path(folder) / "sweep", jobs=jobs, progress=progress)
+        return read_table(Path(folder) / "sweep")
