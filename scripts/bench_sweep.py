@@ -1,89 +1,211 @@
-"""Benchmark: sweep throughput on this machine, and what a run costs besides stepping.
+"""Benchmark: sweeps at stability-map scale, measured in one run on this machine (issue: sweeps at scale).
 
-A sweep of N paper-scenario runs (20 s each, summaries only), each with a
-different coupling gain so every run is its own scenario, run with --jobs 1
-and --jobs 2 (interleaved, fresh folders), then the full N at every core.
-Prints the aggregate real-time factor and the jobs-2/jobs-1 ratio, and the
-per-run overhead: parsing and validating a scenario, compiling its model
-(cold and from the plant cache), and loading the native callback.
+Every figure is a whole command as a new user runs it (``python -m telesurg sweep SPEC --out DIR``,
+a fresh folder each time), unless it says in-process. Paired figures are measured interleaved
+(A, B, A, B, ...), and medians are printed, since these machines are noisy.
 
-    python scripts/bench_sweep.py [--runs 1000] [--ratio-runs 200]
+    python scripts/bench_sweep.py            # everything (about 6 minutes on 2 cores)
+    python scripts/bench_sweep.py --quick    # smaller counts, the same rows
+
+Rows:
+  1. 5,000 runs of 0.05 s, --jobs 2, --no-report: wall                       (target <= 5 s)
+  2. 160 runs of 5 s with the figure, --jobs 2: aggregate real-time factor  (target >= 600x)
+  3. the same, --jobs 2 against --jobs 1                                     (target >= 1.8x)
+  4. per-run overhead: an in-process sweep's time per run, less its stepping (target <= 0.5 ms)
+  5. 100,000 runs of 0.02 s: finishes; peak RSS; its heat map's draw time   (targets < 600 MB, < 1 s)
+  6. 1,000 runs of 20 s, every core: aggregate real-time factor              (target >= 744x)
+and where a short run's time goes (per run, in-process, one thread).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
+import resource
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
-
-from telesurg.engine.native import callback
-from telesurg.model import build_plant, plant_for
-from telesurg.scenario import load_scenario
-from telesurg.sweep import load_sweep, run_sweep
+from pathlib import Path
 
 
-def spec(n: int) -> dict:
-    return {"grid": {"controller": {"coupling_gain": [2.5 + i * 1e-3 for i in range(n)]}}}
+def write_spec(folder: Path, name: str, text: str) -> Path:
+    path = folder / f"{name}.toml"
+    path.write_text(text)
+    return path
 
 
-def sweep_seconds(n: int, jobs: int | None) -> tuple[float, float]:
-    """Wall time from the spec to the table (expansion and validation included), aggregate real-time factor."""
+def random_spec(n: int, duration: float) -> str:
+    return (f"[set]\nsimulation.duration = {duration}\n[random]\nn = {n}\nseed = 0\n"
+            "controller.coupling_gain = { uniform = [1.0, 10.0] }\ncontroller.leakage = { uniform = [0.0, 0.5] }\n")
+
+
+def map_spec(side: int, duration: float) -> str:
+    """A side x side grid of pd over the round-trip delay and its stiffness (a stability map)."""
+    delays = [round(0.4 * i / (side - 1), 3) for i in range(side)]
+    gains = [round(10.0 * 100 ** (i / (side - 1)), 6) for i in range(side)]
+    return (f"[set]\nsimulation.duration = {duration}\ncontroller.law = \"pd\"\n[grid]\n"
+            f"delay = {{ keys = [\"channel.forward_delay\", \"channel.backward_delay\"], values = {delays} }}\n"
+            f"controller.pd.stiffness = {gains}\n")
+
+
+def command(spec: Path, out: Path, *extra: str) -> tuple[float, int, str]:
+    """(wall seconds, peak RSS in kB of the child, stdout) of one whole sweep command."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
     start = time.perf_counter()
-    sweep = load_sweep(data=spec(n))
-    with tempfile.TemporaryDirectory() as out:
-        outcome = run_sweep(sweep, f"{out}/s", jobs=jobs, progress=False)
+    proc = subprocess.run([sys.executable, "-m", "telesurg", "sweep", str(spec), "--out", str(out), *extra],
+                          capture_output=True, text=True)
     wall = time.perf_counter() - start
-    assert outcome.ran == n and outcome.failed == 0, outcome
-    return wall, n * 20.0 / wall
+    if proc.returncode != 0:
+        raise SystemExit(f"sweep failed ({proc.returncode}): {proc.stderr.strip()[-400:]}")
+    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    return wall, max(peak, before), proc.stdout
 
 
-def per_run_overhead() -> None:
-    def ms(fn, n=20):
-        values = []
-        for _ in range(n):
-            start = time.perf_counter()
-            fn()
-            values.append(time.perf_counter() - start)
-        return 1e3 * statistics.median(values)
+def rss_of(spec: Path, out: Path, *extra: str) -> tuple[float, float]:
+    """(wall s, peak RSS MB) of a sweep command measured by GNU time's own process (not this one's children)."""
+    start = time.perf_counter()
+    proc = subprocess.run([sys.executable, "-c", _RSS_CHILD, str(spec), str(out), *extra], capture_output=True,
+                          text=True)
+    wall = time.perf_counter() - start
+    if proc.returncode != 0:
+        raise SystemExit(f"sweep failed: {proc.stderr.strip()[-400:]}")
+    return wall, json.loads(proc.stdout.strip().splitlines()[-1])["peak_mb"]
 
-    scenario = load_scenario(None, [])
-    parse = ms(lambda: load_scenario(None, ["controller.coupling_gain=2.7", "channel.forward_delay=0.2"]))
-    expand = ms(lambda: load_sweep(data=spec(100)), 3) / 100
-    cold = ms(lambda: build_plant(scenario, nuserdata=8192))
-    cached = ms(lambda: plant_for(scenario, 8192))
-    load = float(subprocess.run(
-        [sys.executable, "-c", "import time; from telesurg.engine import native; import telesurg.runner; "
-         "t = time.perf_counter(); native.callback(); print(time.perf_counter() - t)"],
-        capture_output=True, text=True, check=True).stdout)
-    print("per-run overhead besides stepping (medians):")
-    print(f"  parse and validate a scenario:        {parse:6.2f} ms")
-    print(f"  expand one run of a sweep spec:       {expand:6.2f} ms  (hashing included)")
-    print(f"  compile its MuJoCo model, cold:       {cold:6.2f} ms")
-    print(f"  ... from the plant cache:             {cached:6.3f} ms  (runs sharing a model)")
-    print(f"  load the native callback (once per process): {load * 1e3:.0f} ms")
+
+# A sweep in a fresh process that reports its own peak RSS (ru_maxrss of itself, in kB on Linux).
+_RSS_CHILD = """
+import json, resource, sys
+from telesurg.__main__ import main
+sys.argv = ["telesurg", "sweep", sys.argv[1], "--out", sys.argv[2], *sys.argv[3:]]
+status = 0
+try:
+    status = main() or 0
+except SystemExit as exc:
+    status = exc.code or 0
+peak = max(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)
+print(json.dumps({"peak_mb": peak / 1024, "status": status}))
+"""
+
+
+def medians(pairs: list[tuple[float, ...]]) -> tuple[float, ...]:
+    return tuple(statistics.median(p[i] for p in pairs) for i in range(len(pairs[0])))
+
+
+def short_run_profile(n: int) -> None:
+    """Where one short run's time goes, in-process on one thread (RunSlot reused, as a sweep's thread does)."""
+    import mujoco
+
+    from telesurg.engine.components import pack
+    from telesurg.engine.native import RunSlot, callback
+    from telesurg.runner import installed
+    from telesurg.sweep import load_sweep
+    from telesurg.sweep.run import run_indices
+    from telesurg.sweep.table import summary_row
+
+    with tempfile.TemporaryDirectory() as folder:
+        sweep = load_sweep(write_spec(Path(folder), "short", random_spec(n, 0.05)))
+    callback()
+    slot = RunSlot()
+    timings: dict[str, list[float]] = {k: [] for k in ("validate", "build", "pack", "prepare", "step", "row")}
+    with installed(callback()):
+        run_indices(sweep, list(range(min(50, n))), [None] * min(50, n), True, slot)  # warm
+        start = time.perf_counter()
+        run_indices(sweep, list(range(n)), [None] * n, True, slot,
+                    lambda i, s: summary_row(i, sweep.keys[i], s))
+        whole = (time.perf_counter() - start) / n
+        for i in range(n):
+            t0 = time.perf_counter()
+            sweep.scenario(i)
+            t1 = time.perf_counter()
+            scenario = sweep.scenario(i, check=False)
+            t2 = time.perf_counter()
+            packs = pack(scenario, memo=slot.memo)
+            t3 = time.perf_counter()
+            plant, data, buffer = slot.prepare(scenario, packs, 0, 2002)
+            data.userdata[:] = buffer.image
+            t4 = time.perf_counter()
+            mujoco.mj_step(plant.model, data, scenario.steps)
+            t5 = time.perf_counter()
+            for key, value in zip(timings, (t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4)):
+                timings[key].append(value)
+        summary = None
+        for i in range(min(n, 500)):
+            from telesurg.runner import simulate
+
+            summary = simulate(sweep.scenario(i, check=False), None, progress=False, scene=False,
+                               callback_installed=True, overlap=False, slot=slot).summary()
+            t0 = time.perf_counter()
+            summary_row(i, sweep.keys[i], summary)
+            timings["row"].append(time.perf_counter() - t0)
+    ms = {k: 1e3 * statistics.median(v) for k, v in timings.items()}
+    step = ms["step"]
+    print(f"  4. per-run overhead (in-process, one thread, {n} runs of 0.05 s): {whole * 1e3:.3f} ms a run, of "
+          f"which stepping {step:.3f} ms: overhead {whole * 1e3 - step:.3f} ms   (target <= 0.5 ms)")
+    print("     where a short run's time goes (medians, ms): "
+          + ", ".join(f"{k} {v:.3f}" for k, v in ms.items())
+          + f"; the rest (the run loop, its summary) {whole * 1e3 - sum(ms.values()):.3f}")
+
+
+def draw_seconds(folder: Path) -> tuple[float, float]:
+    """(seconds to draw the sweep's figures in-process once matplotlib is imported, whole sweep-report command)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot  # noqa: F401
+
+    from telesurg.sweep.report import draw
+
+    draw(folder)  # warm: fonts
+    start = time.perf_counter()
+    draw(folder)
+    inside = time.perf_counter() - start
+    start = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "telesurg", "sweep-report", str(folder)], check=True, capture_output=True)
+    return inside, time.perf_counter() - start
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--runs", type=int, default=1000)
-    parser.add_argument("--ratio-runs", type=int, default=200, help="runs in each jobs-1/jobs-2 trial")
+    parser.add_argument("--quick", action="store_true", help="smaller counts (rows 5 and 6 scaled down)")
     parser.add_argument("--trials", type=int, default=3)
     args = parser.parse_args()
-    callback()
-    ones, twos = [], []
-    for _ in range(args.trials):
-        ones.append(sweep_seconds(args.ratio_runs, 1)[0])
-        twos.append(sweep_seconds(args.ratio_runs, 2)[0])
-    one, two = statistics.median(ones), statistics.median(twos)
-    print(f"sweep of {args.ratio_runs} paper runs x 20 s, medians of {args.trials} interleaved trials:")
-    print(f"  --jobs 1: {one:.2f} s, --jobs 2: {two:.2f} s: {one / two:.2f}x   (target >= 1.8x)")
-    wall, factor = sweep_seconds(args.runs, None)
-    print(f"sweep of {args.runs} paper runs x 20 s (summaries only), every core, spec to table: {wall:.1f} s, "
-          f"{factor:,.0f}x real time in aggregate   (target >= 600x, i.e. <= {args.runs * 20 / 600:.0f} s)")
-    per_run_overhead()
+    big, long_runs = (20_000, 200) if args.quick else (100_000, 1_000)
+    side = int(round(big ** 0.5))
+    print(f"machine: {os.cpu_count()} cores; python {sys.version.split()[0]}; {time.strftime('%Y-%m-%d')}")
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        short = write_spec(folder, "short", random_spec(5000, 0.05))
+        five = write_spec(folder, "five", random_spec(160, 5.0))
+        trials_short, trials_five = [], []
+        for k in range(args.trials):
+            trials_short.append((command(short, folder / f"s{k}", "--jobs", "2", "--no-report")[0],))
+            one = command(five, folder / f"a{k}", "--jobs", "1")[0]
+            two = command(five, folder / f"b{k}", "--jobs", "2")[0]
+            trials_five.append((one, two))
+        (short_wall,), (one, two) = medians(trials_short), medians(trials_five)
+        print(f"  1. 5,000 runs of 0.05 s, whole command, --jobs 2, --no-report: {short_wall:.2f} s   (target <= 5 s)")
+        print(f"  2. 160 runs of 5 s, whole command with its figure, --jobs 2: {two:.2f} s, "
+              f"{160 * 5 / two:,.0f}x real time   (target >= 600x)")
+        print(f"  3. the same, --jobs 1: {one:.2f} s: 2 jobs against 1: {one / two:.2f}x   (target >= 1.8x)")
+        short_run_profile(2000)
+        grid = write_spec(folder, "grid", map_spec(side, 0.02))
+        wall, peak = rss_of(grid, folder / "grid", "--no-report", "--max-runs", str(side * side))
+        inside, report = draw_seconds(folder / "grid")
+        print(f"  5. {side * side:,} runs of 0.02 s ({side} x {side} grid), whole command: {wall:.1f} s, "
+              f"peak RSS {peak:.0f} MB   (target < 600 MB); its stability map draws in {inside:.2f} s in-process, "
+              f"{report:.2f} s as `telesurg sweep-report`   (target < 1 s)")
+        long = write_spec(folder, "long", random_spec(long_runs, 20.0))
+        wall = command(long, folder / "long", "--no-report")[0]
+        print(f"  6. {long_runs:,} runs of 20 s, every core, whole command: {wall:.1f} s, "
+              f"{long_runs * 20 / wall:,.0f}x real time   (target >= 744x)")
+    fixed = subprocess.run([sys.executable, "-c", "import time; t = time.perf_counter(); import telesurg.sweep.run, "
+                            "telesurg.runner; from telesurg.engine.native import callback; callback(); "
+                            "print(time.perf_counter() - t)"], capture_output=True, text=True, check=True)
+    print(f"  fixed cost of a command besides its runs: importing telesurg and loading the native callback "
+          f"{float(fixed.stdout):.2f} s (plus the interpreter's own start)")
 
 
 if __name__ == "__main__":

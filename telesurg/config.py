@@ -94,9 +94,11 @@ def describe_bounds(meta: Mapping[str, Any]) -> str:
     return "a finite number" + (" " + " and ".join(parts) if parts else "") + unit
 
 
-def _number(key: str, value: Any, meta: Mapping[str, Any], what: str) -> float:
+def _number(key: str, value: Any, meta: Mapping[str, Any], what: str | Callable[[], str] | None = None) -> float:
+    """``value`` as a float within ``meta``'s bounds; ``what`` it must be (default: the bounds, described
+    only when the value is refused)."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(f"{key}: expected {what}, got {shown(value)}")
+        raise ConfigError(f"{key}: expected {_what(what, meta)}, got {shown(value)}")
     try:
         v = float(value)
     except OverflowError:  # an integer past the float range
@@ -109,8 +111,14 @@ def _number(key: str, value: Any, meta: Mapping[str, Any], what: str) -> float:
     ok = ok and (meta.get("lt") is None or v < meta["lt"])
     ok = ok and (meta.get("le") is None or v <= meta["le"])
     if not ok:
-        raise ConfigError(f"{key} = {shown(value)}: must be {what}")
+        raise ConfigError(f"{key} = {shown(value)}: must be {_what(what, meta)}")
     return v
+
+
+def _what(what: str | Callable[[], str] | None, meta: Mapping[str, Any]) -> str:
+    if what is None:
+        return describe_bounds(meta)
+    return what() if callable(what) else what
 
 
 _UNBOUNDED = {"gt": None, "ge": None, "le": None, "lt": None}
@@ -141,8 +149,8 @@ def coerce(key: str, value: Any, hint: Any, meta: Mapping[str, Any], default: An
         if isinstance(value, (list, tuple)):
             if not value:
                 raise ConfigError(f"{key} = []: expected a number, or a list with one per joint")
-            return tuple(_number(key, v, meta, describe_bounds(meta)) for v in value)
-        return _number(key, value, meta, describe_bounds(meta) + ", or a list of them, one per joint")
+            return tuple(_number(key, v, meta) for v in value)
+        return _number(key, value, meta, lambda: describe_bounds(meta) + ", or a list of them, one per joint")
     inner = _is_optional(hint)
     if inner is not None:
         return coerce(key, value, inner, meta, default)
@@ -155,11 +163,11 @@ def coerce(key: str, value: Any, hint: Any, meta: Mapping[str, Any], default: An
             raise ConfigError(f"{key} = {shown(value)}: allowed values are {', '.join(map(repr, allowed))}")
         return value
     if hint is float:
-        return _number(key, value, meta, describe_bounds(meta))
+        return _number(key, value, meta)
     if hint is int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise ConfigError(f"{key}: expected an integer, got {shown(value)}")
-        _number(key, value, meta, describe_bounds(meta).replace("a finite number", "an integer"))
+        _number(key, value, meta, lambda: describe_bounds(meta).replace("a finite number", "an integer"))
         return value
     if hint is bool:
         if not isinstance(value, bool):
@@ -201,7 +209,7 @@ def coerce(key: str, value: Any, hint: Any, meta: Mapping[str, Any], default: An
             if not isinstance(value, (list, tuple)) or len(value) < meta.get("min_length", 0):
                 raise ConfigError(f"{key} = {shown(value)}: expected {what}"
                                   + (f" with at least {meta['min_length']}" if meta.get("min_length") else ""))
-            return tuple(_number(key, v, meta, describe_bounds(meta)) for v in value)
+            return tuple(_number(key, v, meta) for v in value)
         n = meta["length"]
         what = f"a list of {n} finite numbers{unit}"
         if not isinstance(value, (list, tuple)) or len(value) != n:

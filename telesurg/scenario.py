@@ -12,9 +12,11 @@ the model in its own file.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import importlib
 import json
 import math
+import os
 import re
 import tomllib
 from collections.abc import Mapping
@@ -550,6 +552,15 @@ def _arm_choice(side: str, values: Any, base: ArmConfig) -> _ArmChoice:
                       checked.slides)
 
 
+@functools.cache
+def _gain_fields(cls: type) -> tuple[str, ...]:
+    """A config class's per-joint gains (Gain fields: a number, or a list with one per joint)."""
+    from telesurg.config import _fields_of, _is_gain
+
+    hints, _ = _fields_of(cls)
+    return tuple(f.name for f in dataclasses.fields(cls) if _is_gain(hints[f.name]) and f.name != "theta_hat0")
+
+
 _RANGES: dict[tuple, tuple[tuple[float, float], ...]] = {}
 
 
@@ -588,10 +599,10 @@ def _check_arms(s: Scenario, arms: dict[str, _ArmChoice]) -> None:
     joint_tables = () if s.task_space else (("", c), *((f"{name}.", getattr(c, name)) for name, law in LAWS.items()
                                                       if law.Config is not None and name not in TASK_LAWS))
     for table, config in joint_tables:
-        for f in dataclasses.fields(config):
-            value = getattr(config, f.name)
-            if isinstance(value, tuple) and f.name != "theta_hat0" and len(value) != n:
-                raise ScenarioError(f"controller.{table}{f.name.rstrip('_')} = {shown(list(value))}: expected one "
+        for name in _gain_fields(type(config)):
+            value = getattr(config, name)
+            if isinstance(value, tuple) and len(value) != n:
+                raise ScenarioError(f"controller.{table}{name.rstrip('_')} = {shown(list(value))}: expected one "
                                     f"number for every joint, or a list of {n}{m.joints()}")
     _check_passivity_laws(s)
     if m.planar and c.reference != "zero":
@@ -757,7 +768,25 @@ def replace_keys(base: Scenario, values: Mapping[str, Any], *, check: bool = Tru
 
 
 def _arms_of(scenario: Scenario) -> dict[str, _ArmChoice]:
-    return {side: _arm_choice(side, {}, getattr(scenario, side)) for side in SIDES}
+    """Both sides' arm choices, cached by the side's table and its arm file's mtime and size."""
+    from telesurg.arms import arm_path
+
+    out = {}
+    for side in SIDES:
+        config = getattr(scenario, side)
+        try:
+            stat = os.stat(arm_path(config.arm))
+            stamp = (stat.st_mtime_ns, stat.st_size)
+        except OSError:
+            out[side] = _arm_choice(side, {}, config)  # says what is wrong with the file
+            continue
+        out[side] = _cached_arm_choice(side, config, stamp)
+    return out
+
+
+@functools.lru_cache(maxsize=256)
+def _cached_arm_choice(side: str, config: ArmConfig, stamp: tuple[int, int]) -> _ArmChoice:
+    return _arm_choice(side, {}, config)
 
 
 def parse_override(text: str) -> tuple[list[str], Any]:

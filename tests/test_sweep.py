@@ -220,9 +220,21 @@ def test_kill_9_then_resume_completes_the_table_without_duplicates_or_gaps(tmp_p
     assert {r.key for r in load_sweep(path).runs} == set(keys)
 
 
-@pytest.mark.parametrize("sig,status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
-def test_a_signal_leaves_a_consistent_table_and_one_line(tmp_path, sig, status):
-    path = spec(tmp_path, LONG_SPEC)
+#: Many short runs: they go to forked worker processes (telesurg.sweep.run.SHORT_RUN_STEPS), not threads.
+SHORT_SPEC = """
+[set]
+simulation.duration = 0.05
+[random]
+n = 40000
+controller.coupling_gain = { uniform = [1.0, 10.0] }
+"""
+
+
+@pytest.mark.parametrize("sig,status,text", [(signal.SIGINT, 130, LONG_SPEC), (signal.SIGTERM, 143, LONG_SPEC),
+                                             (signal.SIGINT, 130, SHORT_SPEC), (signal.SIGTERM, 143, SHORT_SPEC)],
+                         ids=["SIGINT-threads", "SIGTERM-threads", "SIGINT-processes", "SIGTERM-processes"])
+def test_a_signal_leaves_a_consistent_table_and_one_line(tmp_path, sig, status, text):
+    path = spec(tmp_path, text)
     out = tmp_path / "out"
     proc = _sweep_cli(path, "--out", out, "--jobs", "2")
     _wait_for_rows(out, 3, proc)

@@ -139,12 +139,15 @@ def pack_tissue(scenario, planar: bool | None = None) -> Packed:
     return Packed([*params, *own.params], state)
 
 
-def pack(scenario, theta_counts: tuple[int, int] | None = None) -> Packs:
+def pack(scenario, theta_counts: tuple[int, int] | None = None, memo: dict | None = None) -> Packs:
     """Every built-in component of the scenario as numbers; a user's own is None.
 
     Args:
         theta_counts: the parameters a user's own law logs per side (its ``theta_hat``), which only
             the constructed component knows.
+        memo: a dict kept from run to run (telesurg.engine.native.RunSlot): the channel's plans are
+            reused while the run's ``[channel]`` and ``[simulation]`` are the very objects they were
+            made from (a sweep's runs share the sections their keys do not touch).
     """
     law_name = scenario.controller.law
     law = LAWS.get(law_name)
@@ -175,8 +178,8 @@ def pack(scenario, theta_counts: tuple[int, int] | None = None) -> Packs:
         wave=bool(getattr(law, "ZERO_INITIAL_MESSAGE", False)),
         master=side(sides[0]),
         slave=side(sides[1]),
-        forward=plan_direction(scenario, "forward", minimum, width) if builtin_channel else None,
-        backward=plan_direction(scenario, "backward", minimum, width) if builtin_channel else None,
+        forward=_plan(scenario, "forward", minimum, width, memo) if builtin_channel else None,
+        backward=_plan(scenario, "backward", minimum, width, memo) if builtin_channel else None,
         tissue=pack_tissue(scenario, arms[1].planar) if t.model in TISSUES else None,
         unilateral=t.contact == "unilateral",
         spatial=not arms[1].planar,
@@ -194,6 +197,22 @@ def pack(scenario, theta_counts: tuple[int, int] | None = None) -> Packs:
         law_fields=law_fields(law, arms[0].n, arms[1].dim),
         summary_state=tuple(getattr(law, "SUMMARY_STATE", ())),
     )
+
+
+def _plan(scenario, direction: str, minimum: int, width: int, memo: dict | None) -> DirectionPlan:
+    """plan_direction, or the plan made from these very [channel] and [simulation] objects before."""
+    if memo is None:
+        return plan_direction(scenario, direction, minimum, width)
+    channel_config, simulation = scenario.channel, scenario.simulation
+    key = ("plan", direction, id(channel_config), id(simulation), minimum, width)
+    hit = memo.get(key)
+    if hit is not None and hit[0] is channel_config and hit[1] is simulation:
+        return hit[2]
+    if len(memo) > 64:
+        memo.clear()
+    plan = plan_direction(scenario, direction, minimum, width)
+    memo[key] = (channel_config, simulation, plan)  # holding the objects keeps their ids from being reused
+    return plan
 
 
 class Memory:

@@ -177,6 +177,7 @@ class RunSlot:
         self.keep = keep
         self._data: dict[int, tuple[Plant, mujoco.MjData]] = {}  # id(plant) -> (plant, its MjData)
         self._last = None  # (buffer, packs, capacities and [simulation]) of the last run
+        self.memo: dict = {}  # what pack() may reuse (telesurg.engine.components.pack)
         self.repacked = self.laid_out = 0  # how each run's buffer was made
 
     def prepare(self, scenario, packs, row_capacity: int, event_capacity: int):
@@ -220,7 +221,7 @@ class NativeRun(BufferRun):
 
     def __init__(self, scenario, *, row_capacity: int, event_capacity: int = 4096,
                  plant: Plant | None = None, slot: RunSlot | None = None) -> None:
-        packs = pack(scenario)
+        packs = pack(scenario, memo=slot.memo if slot is not None else None)
         if slot is not None:
             plant, data, buffer = slot.prepare(scenario, packs, row_capacity, event_capacity)
         else:

@@ -7,8 +7,10 @@ spec into the same folder skips every finished run; a different spec is refused.
 
 Native runs go to threads that each take the next run when free, each thread
 keeping one MjData and repacking only what differs between its runs
-(telesurg.engine.native.RunSlot); runs with Python components go to processes,
-and to Ray, in batches, the sweep itself sent once per worker.
+(telesurg.engine.native.RunSlot); short native runs (SHORT_RUN_STEPS), whose
+Python would hold the GIL as long as they step, go to forked processes instead.
+Runs with Python components go to processes, and to Ray, in batches, the sweep
+itself sent once per worker.
 Kept logs of failed runs are made by running them again with logging once
 the sweep is through (runs are deterministic, so the re-run is the run).
 """
@@ -111,16 +113,35 @@ def run_indices(sweep: Sweep, indices: list[int], logs: list[str | None], callba
     return out
 
 
-_WORKER_SWEEP: list[Sweep] = []
+_WORKER: dict = {}  # in a worker process: the sweep it runs, and (native) its RunSlot
 
 
-def _process_init(sweep: Sweep) -> None:
-    _WORKER_SWEEP[:] = [sweep]
+def _process_init(sweep: Sweep, native: bool = False) -> None:
+    """A worker process's start: the sweep, sent once; a native worker installs the callback for good.
+
+    SIGINT is ignored here: Ctrl-C reaches the whole process group, and the sweep's own process
+    decides what stops (the batches in flight finish).
+    """
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _WORKER["sweep"] = sweep
+    if native:
+        import mujoco
+
+        from telesurg.engine.native import RunSlot, callback
+        from telesurg.runner import _record_warning
+
+        if mujoco.get_mjcb_control() is None:
+            mujoco.set_mjcb_control(callback())
+            mujoco.set_mju_user_warning(_record_warning)
+        _WORKER["slot"] = RunSlot()
 
 
 def _process_batch(indices: list[int], logs: list[str | None]) -> list[dict]:
-    """In a worker process (Python-only components): a batch of runs of the sweep it was started with."""
-    return run_indices(_WORKER_SWEEP[0], indices, logs, False)
+    """In a worker process: a batch of runs of the sweep it was started with."""
+    slot = _WORKER.get("slot")
+    return run_indices(_WORKER["sweep"], indices, logs, slot is not None, slot)
 
 
 def _ray_batch(sweep: Sweep, indices: list[int], logs: list[str | None]) -> list[dict]:
@@ -195,11 +216,33 @@ def _run_threads(sweep: Sweep, todo: list[int], logs: list[str | None], jobs: in
         raise failures[0]
 
 
-def _run_processes(sweep: Sweep, todo: list[int], logs: list[str | None], jobs: int, done) -> None:
+def _run_processes(sweep: Sweep, todo: list[int], logs: list[str | None], jobs: int, done,
+                   native: bool = False) -> None:
+    """Runs in ``jobs`` worker processes, in batches; native ones forked from this process, so each
+    starts with its imports and the loaded callback (and steps on its own RunSlot)."""
+    import multiprocessing
+
+    context = multiprocessing.get_context("fork") if native else None
+    if native:
+        from telesurg.engine.native import callback
+
+        callback()  # loaded once, here: every forked worker has it
     batches = _batches(todo, logs, jobs)
-    with ProcessPoolExecutor(jobs, initializer=_process_init, initargs=(sweep,)) as pool:
+    with ProcessPoolExecutor(jobs, mp_context=context, initializer=_process_init, initargs=(sweep, native)) as pool:
         futures = {pool.submit(_process_batch, b, lg): b for b, lg in batches}
         _collect(futures, done, pool)
+
+
+#: Native runs of at most this many steps go to forked processes rather than threads when there are
+#: several jobs: a short run's Python (building, repacking, summarising: ~0.5 ms) holds the GIL for
+#: as long as it steps, so threads would take turns; processes each have their own.
+SHORT_RUN_STEPS = 2000
+
+
+def _forks() -> bool:
+    import multiprocessing
+
+    return "fork" in multiprocessing.get_all_start_methods()
 
 
 def _batches(todo: list[int], logs: list[str | None], workers: int, largest: int = 256):
@@ -326,6 +369,9 @@ def run_sweep(sweep: Sweep, out_dir: str | Path, *, jobs: int | None = None, ray
         if todo:
             if ray is not False:
                 _run_ray(sweep, todo, logs, done)
+            elif _native(sweep) and jobs > 1 and len(todo) > 4 * jobs and \
+                    sweep.base_scenario.steps <= SHORT_RUN_STEPS and _forks():
+                _run_processes(sweep, todo, logs, jobs, done, native=True)
             elif _native(sweep):
                 _run_threads(sweep, todo, logs, jobs, done)
             else:
