@@ -64,29 +64,32 @@ def command(spec: Path, out: Path, *extra: str) -> tuple[float, int, str]:
     return wall, max(peak, before), proc.stdout
 
 
-def rss_of(spec: Path, out: Path, *extra: str) -> tuple[float, float]:
-    """(wall s, peak RSS MB) of a sweep command measured by GNU time's own process (not this one's children)."""
+def rss_of(spec: Path, out: Path, *extra: str) -> tuple[float, float, float]:
+    """(wall s, peak RSS MB of the sweep's process, of its largest worker process) of a sweep command, each
+    measured by the process itself (a forked worker shares its parent's pages until it writes them)."""
     start = time.perf_counter()
     proc = subprocess.run([sys.executable, "-c", _RSS_CHILD, str(spec), str(out), *extra], capture_output=True,
                           text=True)
     wall = time.perf_counter() - start
     if proc.returncode != 0:
         raise SystemExit(f"sweep failed: {proc.stderr.strip()[-400:]}")
-    return wall, json.loads(proc.stdout.strip().splitlines()[-1])["peak_mb"]
+    found = json.loads(proc.stdout.strip().splitlines()[-1])
+    return wall, found["peak_mb"], found["worker_mb"]
 
 
 # A sweep in a fresh process that reports its own peak RSS (ru_maxrss of itself, in kB on Linux).
 _RSS_CHILD = """
 import json, resource, sys
-from telesurg.__main__ import main
+from telesurg.cli import main
 sys.argv = ["telesurg", "sweep", sys.argv[1], "--out", sys.argv[2], *sys.argv[3:]]
 status = 0
 try:
     status = main() or 0
 except SystemExit as exc:
     status = exc.code or 0
-peak = max(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)
-print(json.dumps({"peak_mb": peak / 1024, "status": status}))
+own = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+workers = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+print(json.dumps({"peak_mb": own, "worker_mb": workers, "status": status}))
 """
 
 
@@ -192,10 +195,11 @@ def main() -> None:
         print(f"  3. the same, --jobs 1: {one:.2f} s: 2 jobs against 1: {one / two:.2f}x   (target >= 1.8x)")
         short_run_profile(2000)
         grid = write_spec(folder, "grid", map_spec(side, 0.02))
-        wall, peak = rss_of(grid, folder / "grid", "--no-report", "--max-runs", str(side * side))
+        wall, peak, worker = rss_of(grid, folder / "grid", "--no-report", "--max-runs", str(side * side))
         inside, report = draw_seconds(folder / "grid")
         print(f"  5. {side * side:,} runs of 0.02 s ({side} x {side} grid), whole command: {wall:.1f} s, "
-              f"peak RSS {peak:.0f} MB   (target < 600 MB); its stability map draws in {inside:.2f} s in-process, "
+              f"peak RSS {peak:.0f} MB, its largest worker's {worker:.0f} MB   (target < 600 MB); its stability "
+              f"map draws in {inside:.2f} s in-process, "
               f"{report:.2f} s as `telesurg sweep-report`   (target < 1 s)")
         long = write_spec(folder, "long", random_spec(long_runs, 20.0))
         wall = command(long, folder / "long", "--no-report")[0]

@@ -49,7 +49,10 @@ def sweep_command(args: argparse.Namespace) -> int:
         return _fail(f"error: --max-runs {args.max_runs}: must be at least 1", 2)
     args.spec = str(spec_path(args.spec))
     try:
-        sweep = load_sweep(args.spec, max_runs=args.max_runs)
+        import sys
+
+        bar = args.progress if args.progress is not None else sys.stderr.isatty()
+        sweep = load_sweep(args.spec, max_runs=args.max_runs, progress=bar)
         spec_text = Path(args.spec).read_text(encoding="utf-8-sig")
     except SweepError as exc:
         return _fail(f"error: {exc}", 2)

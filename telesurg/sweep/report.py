@@ -34,7 +34,6 @@ from pathlib import Path
 import numpy as np
 
 from telesurg.sweep.run import SWEEP_JSON
-from telesurg.sweep.table import read_table
 
 DERIVED = {"sync_rms": "RMS sync error over both joints (rad)"}
 LABELS = {"sync_rms": "RMS sync error (rad)", "tissue.peak_force": "peak |F_e| (N)",
@@ -72,8 +71,13 @@ def _column(column) -> np.ndarray:
 
 def load_results(directory: Path) -> tuple[dict, dict[str, np.ndarray]]:
     """(sweep.json, columns as arrays) of a sweep folder; sync_rms added."""
+    import pyarrow.parquet as pq
+
+    from telesurg.sweep.table import PARQUET
+
     description = json.loads((directory / SWEEP_JSON).read_text())
-    table = read_table(directory)
+    names = [n for n in pq.read_schema(directory / PARQUET).names if n != "message" and not n.endswith(".definition")]
+    table = pq.read_table(directory / PARQUET, columns=names)  # not the messages: text a figure never draws
     columns = {name: _column(table.column(name)) for name in table.column_names}
     joints = [f"sync_error.rms.{j}" for j in range(len(columns)) if f"sync_error.rms.{j}" in columns]
     if joints:

@@ -30,10 +30,12 @@ from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wai
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from telesurg.config import shown
 from telesurg.outputs import check_output_dir, make_output_dir, short_text, write_text_atomic
 from telesurg.sweep.spec import Sweep, SweepError
-from telesurg.sweep.table import ResultStore, summary_row, write_tables
+from telesurg.sweep.table import CSV, PARQUET, ResultStore, summary_row, write_tables
 
 SWEEP_JSON = "sweep.json"
 SPEC_COPY = "sweep.toml"
@@ -257,8 +259,8 @@ def _collect(futures: dict[Future, list[int]], done, pool) -> None:
         while pending:
             finished, pending = wait(pending, timeout=0.25, return_when=FIRST_COMPLETED)
             for f in finished:
-                for i, summary in zip(futures[f], f.result()):
-                    done(i, summary)
+                for i, summary in zip(futures.pop(f), f.result()):
+                    done(i, summary)  # popped: a finished batch's summaries live in the store, not here too
     except BaseException:
         for f in pending:
             f.cancel()
@@ -320,7 +322,7 @@ def _run_ray(sweep: Sweep, todo: list[int], logs: list[str | None], done) -> Non
         while pending:
             ready, pending = ray.wait(pending, num_returns=1, timeout=0.25)
             for ref in ready:
-                for i, summary in zip(tasks[ref], ray.get(ref)):
+                for i, summary in zip(tasks.pop(ref), ray.get(ref)):
                     done(i, summary)
     except BaseException:
         for ref in pending:
@@ -346,9 +348,10 @@ def run_sweep(sweep: Sweep, out_dir: str | Path, *, jobs: int | None = None, ray
         connect_ray(ray or None)
     out = prepare_output(sweep, out_dir, spec_text)
     store = ResultStore(out)
-    finished = store.finished()
     keys = sweep.keys
-    todo = [i for i in range(sweep.total) if keys[i] not in finished]
+    finished = np.zeros(sweep.total, dtype=bool)  # by place: the folder holds this very spec (its fingerprint)
+    finished[store.finished_indices()] = True
+    todo = np.flatnonzero(~finished).tolist()
     outcome = SweepOutcome(out, sweep.total, sweep.total - len(todo))
     jobs = max(1, jobs or default_threads())
     logs = [str(log_dir(out, keys[i])) if sweep.logs == "all" else None for i in todo]
@@ -378,10 +381,8 @@ def run_sweep(sweep: Sweep, out_dir: str | Path, *, jobs: int | None = None, ray
                 _run_processes(sweep, todo, logs, jobs, done)
         if sweep.logs == "failed":
             store.flush()
-            table = store.read()
-            failed = [] if table is None else [
-                i for i, status in zip(table.column("index").to_pylist(), table.column("status").to_pylist())
-                if status != "ok" and not (log_dir(out, keys[i]) / "run.mcap").is_file()]
+            failed = [i for i, status in store.statuses()
+                      if status != "ok" and not (log_dir(out, keys[i]) / "run.mcap").is_file()]
             for i in failed:  # deterministic: the re-run is the run, now with its log
                 _simulate(sweep.scenario(i, check=False), log_dir(out, keys[i]), False)
     except KeyboardInterrupt as exc:
@@ -391,9 +392,10 @@ def run_sweep(sweep: Sweep, out_dir: str | Path, *, jobs: int | None = None, ray
         if bar is not None:
             bar.close()
         store.flush()
-        outcome.tables = write_tables(out, store, sweep.columns())
-        table = store.read()
-        outcome.failed_in_all = 0 if table is None else sum(s != "ok" for s in table.column("status").to_pylist())
+        written = write_tables(out, store, sweep.columns())
+        if written is not None:
+            outcome.tables = (out / PARQUET, out / CSV)
+            outcome.failed_in_all = written[1]
     if outcome.interrupted is not None:
         raise outcome.interrupted
     return outcome

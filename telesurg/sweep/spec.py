@@ -375,8 +375,11 @@ def _random_axes(random: Any, runs_per_point: int = 1, max_runs: int = DEFAULT_M
 
 
 def load_sweep(path: str | Path | None = None, data: Mapping[str, Any] | None = None,
-               max_runs: int = DEFAULT_MAX_RUNS) -> Sweep:
-    """Parse and expand a sweep spec, validating every run's scenario; SweepError in one line."""
+               max_runs: int = DEFAULT_MAX_RUNS, progress: bool = False) -> Sweep:
+    """Parse and expand a sweep spec, validating every run's scenario; SweepError in one line.
+
+    ``progress``: a bar over the validation on stderr (about 0.1 ms a run: 10 s for 100,000).
+    """
     spec_dir = Path.cwd()
     if data is None:
         p = Path(path)
@@ -421,7 +424,7 @@ def load_sweep(path: str | Path | None = None, data: Mapping[str, Any] | None = 
     _refuse_shared_keys(axes, repeats)
     sweep = Sweep(Path(path) if path else None, base, logs, repeats, axes, base_data, base_scenario, n_random, kept)
     object.__setattr__(sweep, "keys", _keys(sweep))
-    _validate(sweep)
+    _validate(sweep, progress)
     return sweep
 
 
@@ -460,14 +463,26 @@ def _keys(sweep: Sweep) -> tuple[str, ...]:
     return tuple(keys)
 
 
-def _validate(sweep: Sweep) -> None:
+def _validate(sweep: Sweep, progress: bool = False) -> None:
     """Build every run's scenario once before anything runs; SweepError names the first bad one.
 
     channel.seed, which repeats sets, enters no check across keys: each point is checked with its
     first seed, and the last seed once.
     """
-    for i in range(0, sweep.total, sweep.repeats):
-        sweep.scenario(i)
+    points = range(0, sweep.total, sweep.repeats)
+    bar = None
+    if progress and len(points) >= 10_000:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(points), unit="run", desc="validating", leave=False, mininterval=0.5)
+    try:
+        for k, i in enumerate(points):
+            sweep.scenario(i)
+            if bar is not None and k % 1000 == 999:
+                bar.update(1000)
+    finally:
+        if bar is not None:
+            bar.close()
     if sweep.repeats > 1:
         sweep.scenario(sweep.repeats - 1)
 

@@ -23,6 +23,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 PARTS = "parts"
 PARQUET = "results.parquet"
 CSV = "results.csv"
@@ -78,8 +80,26 @@ class ResultStore:
 
         keys: set[str] = set()
         for part in self.part_files():
-            keys.update(pq.read_table(part, columns=["run"]).column("run").to_pylist())
+            keys.update(pq.read_table(part, columns=["run"], use_threads=False).column("run").to_pylist())
         return keys
+
+    def finished_indices(self) -> np.ndarray:
+        """The places in the sweep of every run whose row a part holds (sorted, each once)."""
+        import pyarrow.parquet as pq
+
+        found = [pq.read_table(p, columns=["index"], use_threads=False).column("index").to_numpy()
+                 for p in self.part_files()]
+        return np.unique(np.concatenate(found)) if found else np.zeros(0, dtype=np.int64)
+
+    def statuses(self) -> list[tuple[int, str]]:
+        """(place in the sweep, status) of every row the parts hold."""
+        import pyarrow.parquet as pq
+
+        out = []
+        for part in self.part_files():
+            table = pq.read_table(part, columns=["index", "status"], use_threads=False)
+            out += zip(table.column("index").to_pylist(), table.column("status").to_pylist())
+        return out
 
     def add(self, row: dict) -> None:
         with self._lock:
@@ -110,20 +130,29 @@ class ResultStore:
             pq.write_table(rows_table(rows), tmp)
 
     def read(self):
-        """Every part's rows as one pyarrow Table, a run's first row only, in the sweep's order."""
+        """Every part's rows as one pyarrow Table, a run's first row only, in the sweep's order.
+
+        Memory: the parts' rows once, and once more while they are put in order (a 100,000-run
+        sweep's table is about 85 MB).
+        """
         import pyarrow as pa
-        import pyarrow.compute as pc
         import pyarrow.parquet as pq
 
-        tables = [pq.read_table(p) for p in self.part_files()]
-        if not tables:
+        files = self.part_files()
+        if not files:
             return None
+        tables = [pq.read_table(p, memory_map=True) for p in files]
         table = tables[0] if len(tables) == 1 else pa.concat_tables(_unified(tables), promote_options="permissive")
-        order = pc.sort_indices(table, sort_keys=[("index", "ascending")])
-        table = table.take(order)
-        keys = table.column("run").to_pylist()
-        first = [i for i, k in enumerate(keys) if i == 0 or k != keys[i - 1]]
-        return table.take(pa.array(first)) if len(first) != len(keys) else table
+        del tables
+        index = table.column("index").to_numpy()
+        order = np.argsort(index, kind="stable")
+        ordered = index[order]
+        first = np.ones(ordered.size, dtype=bool)
+        first[1:] = ordered[1:] != ordered[:-1]  # a run written twice keeps its first row
+        order = order[first]
+        if order.size == index.size and np.all(order == np.arange(order.size)):
+            return table.combine_chunks()
+        return table.take(pa.array(order))
 
 
 def _unified(tables):
@@ -159,32 +188,113 @@ def rows_table(rows: list[dict]):
     return pa.table({c: _array([row.get(c) for row in rows]) for c in columns})
 
 
-def write_tables(directory: Path, store: ResultStore, axis_columns: dict[str, list]) -> tuple[Path, Path] | tuple[()]:
-    """results.parquet and results.csv: the store's rows with their axis values, written atomically.
+def _final_types(files) -> dict:
+    """One Arrow type per column over every part: text where any part has text and another something
+    else, double where one has integers and another doubles, else the one type (null: no part had a value)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
 
-    ``axis_columns``: the sweep's run parameters (Sweep.columns), by run index.
+    kinds: dict[str, set] = {}
+    for f in files:
+        for field in pq.read_schema(f):
+            kinds.setdefault(field.name, set()).add(field.type)
+    out = {}
+    for name, types in kinds.items():
+        real = types - {pa.null()}
+        if not real:
+            out[name] = pa.null()
+        elif len(real) == 1:
+            out[name] = next(iter(real))
+        elif all(pa.types.is_integer(t) or pa.types.is_floating(t) for t in real):
+            out[name] = pa.float64()
+        else:
+            out[name] = pa.string()
+    return out
+
+
+def _conform(table, types: dict):
+    """A part's rows with every column, each of its final type (a text column's other values as JSON)."""
+    import pyarrow as pa
+
+    columns = []
+    for name, kind in types.items():
+        if name not in table.column_names:
+            columns.append(pa.nulls(table.num_rows, type=kind))
+            continue
+        column = table.column(name)
+        if column.type == kind:
+            columns.append(column)
+        elif kind == pa.string():
+            columns.append(pa.array([None if v is None else v if isinstance(v, str) else json.dumps(v)
+                                     for v in column.to_pylist()], type=pa.string()))
+        else:
+            columns.append(column.cast(kind))
+    return pa.table(columns, names=list(types))
+
+
+def write_tables(directory: Path, store: ResultStore, axis_columns: dict[str, list], group_rows: int = 16384):
+    """results.parquet and results.csv: the store's rows in the sweep's order with their axis values,
+    written atomically and a row group at a time (memory: a few parts, never the whole table).
+
+    ``axis_columns``: the sweep's run parameters (Sweep.columns), by run index. Returns (rows, rows
+    whose status is not "ok"), or None when no run has finished.
     """
     import pyarrow as pa
+    import pyarrow.compute as pc
     import pyarrow.csv as pacsv
     import pyarrow.parquet as pq
 
     from telesurg.outputs import atomic_path
 
-    results = store.read()
-    if results is None:
-        return ()
-    index = results.column("index").to_numpy()
-    leading = {"run": results.column("run"), "seed": _array([axis_columns["seed"][i] for i in index])}
-    axes = {name: _array([values[i] for i in index]) for name, values in axis_columns.items()
-            if name not in ("run", "seed")}
-    rest = {name: results.column(name) for name in results.column_names if name not in ("run", "index")}
-    table = pa.table({**leading, **{n: v for n, v in axes.items() if n not in rest}, **rest})
+    files = store.part_files()
+    if not files:
+        return None
+    spans, indices = [], []
+    for f in files:
+        index = pq.read_table(f, columns=["index"]).column("index").to_numpy()
+        spans.append((f, int(index.min()), int(index.max())))
+        indices.append(index)
+    done = np.unique(np.concatenate(indices))  # sorted; a run written twice counts once
+    del indices
+    types = _final_types(files)
+    axes = {name: _array(values) for name, values in axis_columns.items() if name not in ("run", "seed")}
+    seed = _array(axis_columns["seed"])
+    rest = [name for name in types if name not in ("run", "index")]
+    schema = pa.schema([("run", pa.string()), ("seed", seed.type),
+                        *[(n, a.type) for n, a in axes.items() if n not in rest],
+                        *[(n, types[n]) for n in rest]])
+    rows = failed = 0
     parquet, csv = directory / PARQUET, directory / CSV
-    with atomic_path(parquet) as tmp:
-        pq.write_table(table, tmp)
-    with atomic_path(csv) as tmp:
-        pacsv.write_csv(table, tmp)
-    return parquet, csv
+    with atomic_path(parquet) as tmp_parquet, atomic_path(csv) as tmp_csv:
+        with pq.ParquetWriter(tmp_parquet, schema) as pw, pacsv.CSVWriter(tmp_csv, schema) as cw:
+            for start in range(0, done.size, group_rows):
+                group = done[start:start + group_rows]
+                lo, hi = int(group[0]), int(group[-1])
+                pieces = []
+                for f, first, last in spans:
+                    if last < lo or first > hi:
+                        continue
+                    part = pq.read_table(f)
+                    at = part.column("index")
+                    part = part.filter(pc.and_(pc.greater_equal(at, lo), pc.less_equal(at, hi)))
+                    if part.num_rows:
+                        pieces.append(_conform(part, types))
+                table = pa.concat_tables(pieces)
+                index = table.column("index").to_numpy()
+                order = np.argsort(index, kind="stable")  # parts in write order: a repeated run keeps its first row
+                keep = np.ones(order.size, dtype=bool)
+                keep[1:] = index[order][1:] != index[order][:-1]
+                table = table.take(pa.array(order[keep]))
+                index = table.column("index").to_numpy()
+                taken = pa.array(index)
+                out = pa.table([table.column("run"), seed.take(taken),
+                                *[a.take(taken) for n, a in axes.items() if n not in rest],
+                                *[table.column(n) for n in rest]], schema=schema)
+                pw.write_table(out)
+                cw.write_table(out)
+                rows += out.num_rows
+                failed += int(pc.sum(pc.not_equal(table.column("status"), "ok")).as_py() or 0)
+    return rows, failed
 
 
 def _array(values: list[Any]):
