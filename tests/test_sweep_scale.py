@@ -143,3 +143,91 @@ def test_the_table_of_run_parameters_is_columnar_and_in_the_runs_order():
     assert columns["seed"] == [r.seed for r in sweep.runs]
     for name in ("channel.forward_delay", "controller.coupling_gain"):
         assert columns[name] == [r.values[name] for r in sweep.runs]
+
+
+# -- figures at any size -----------------------------------------------------------------------------
+
+def _pd_map(tmp_path, name: str, extra: dict | None = None, law: str = "pd"):
+    from telesurg.sweep import run_sweep
+
+    data = {"set": {"simulation": {"duration": 0.3}, "controller": {"law": law}},
+            "grid": {"delay": {"keys": ["channel.forward_delay", "channel.backward_delay"],
+                               "values": [0.0, 0.05, 0.1, 0.2]},
+                     "controller": {f"{law}": {"stiffness": [20.0, 100.0, 400.0]}} if law != "adaptive" else
+                     {"coupling_gain": [1.0, 2.0, 4.0]}}, **(extra or {})}
+    run_sweep(load_sweep(data=data), tmp_path / name, jobs=1)
+    return tmp_path / name
+
+
+def test_the_pd_map_s_boundary_is_nuno_s_curve_where_the_margin_is_one(tmp_path):
+    """The contour drawn is rho = 4 B^2 / (K^2 (T_f + T_b)^2) = 1, i.e. K = 2 B / (2 d) on a linked delay
+    axis with B = 20: K d = 20, to the tracing grid's resolution (240 points over each axis)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.contour import ContourSet
+
+    from telesurg.sweep.report import _Layout, _trace_boundary, boundary, draw, load_results
+
+    folder = _pd_map(tmp_path, "pd")
+    description, columns = load_results(folder)
+    layout = _Layout(description, columns)
+    condition, margin = boundary(layout, "delay", "controller.pd.stiffness")
+    assert condition.law == "pd"
+    assert margin(np.array(0.1), np.array(200.0)) == pytest.approx(1.0, rel=1e-12)  # closed form: 4*20^2/(200^2*0.2^2)
+    fig, ax = plt.subplots()
+    label = _trace_boundary(ax, layout, "delay", "controller.pd.stiffness", (0.01, 0.2), (20.0, 400.0), False, True)
+    assert label.startswith("Nuno et al.")
+    vertices = np.concatenate([p.vertices for c in ax.get_children() if isinstance(c, ContourSet)
+                               for p in c.get_paths()])
+    plt.close(fig)
+    assert np.allclose(vertices[:, 0] * vertices[:, 1], 20.0, rtol=0.02)
+    report = draw(folder)
+    assert [p.name for p in report.figures] == ["stability_map.png"]
+
+
+def test_passive_pd_draws_lee_spong_s_boundary_only_for_a_given_dissipation(tmp_path):
+    from telesurg.sweep.report import _Layout, boundary, load_results
+
+    derived = _Layout(*load_results(_pd_map(tmp_path, "derived", law="passive_pd")))
+    condition, margin = boundary(derived, "delay", "controller.passive_pd.stiffness")
+    assert margin(np.array(0.1), np.array(100.0)) is None  # K_dis derived from the delays: 1 everywhere
+    given = _Layout(*load_results(_pd_map_given(tmp_path)))
+    condition, margin = boundary(given, "delay", "controller.passive_pd.stiffness")
+    assert condition.law == "passive_pd"
+    assert margin(np.array(0.1), np.array(100.0)) == pytest.approx(5.0 / (0.5 * 0.2 * 100.0))
+
+
+def _pd_map_given(tmp_path):
+    from telesurg.sweep import run_sweep
+
+    data = {"set": {"simulation": {"duration": 0.3}, "controller": {"law": "passive_pd",
+                                                                    "passive_pd": {"dissipation": 5.0}}},
+            "grid": {"delay": {"keys": ["channel.forward_delay", "channel.backward_delay"], "values": [0.0, 0.1]},
+                     "controller": {"passive_pd": {"stiffness": [50.0, 100.0]}}}}
+    run_sweep(load_sweep(data=data), tmp_path / "given", jobs=1)
+    return tmp_path / "given"
+
+
+def test_a_law_without_an_analytic_condition_or_a_law_axis_draws_no_boundary(tmp_path):
+    from telesurg.sweep.report import _Layout, boundary, load_results
+
+    layout = _Layout(*load_results(_pd_map(tmp_path, "adaptive", law="adaptive")))
+    assert boundary(layout, "delay", "controller.coupling_gain") is None
+
+
+def test_a_third_grid_axis_gives_small_multiples_and_random_axes_a_scatter(tmp_path):
+    from telesurg.sweep import run_sweep
+    from telesurg.sweep.report import draw
+
+    cube = {"set": {"simulation": {"duration": 0.2}, "controller": {"law": "pd"}},
+            "grid": {"channel": {"forward_delay": [0.0, 0.1]}, "controller": {"pd": {
+                "stiffness": [20.0, 100.0], "damping": [5.0, 10.0, 20.0]}}}}
+    run_sweep(load_sweep(data=cube), tmp_path / "cube", jobs=1)
+    report = draw(tmp_path / "cube")
+    assert [p.name for p in report.figures] == ["stability_map.png"]
+    random = {"set": {"simulation": {"duration": 0.2}}, "random": {"n": 30, "controller": {
+        "coupling_gain": {"loguniform": [1.0, 100.0]}, "leakage": {"uniform": [0.0, 0.5]}}}}
+    run_sweep(load_sweep(data=random), tmp_path / "random", jobs=1)
+    assert [p.name for p in draw(tmp_path / "random").figures] == ["scatter.png"]

@@ -304,10 +304,10 @@ def draw(directory: str | Path, metric: str = "sync_rms", fmt: str = "png") -> S
             ax = grid_axes.flat[k]
             at = np.ones(len(y), dtype=bool) if value is None else cz == value
             xs, ys, cells, bad = _cells(cx[at], cy[at], y[at], diverged[at])
-            mesh, xlim, ylim, logx, logy = _heat_map(ax, matplotlib, xs, ys, cells, bad, norm,
-                                                      annotate=len(panels) == 1)
+            mesh, _, _, logx, logy = _heat_map(ax, matplotlib, xs, ys, cells, bad, norm, annotate=len(panels) == 1)
             fixed = {third: value} if third else None
-            traced = _trace_boundary(ax, layout, ax_x, ax_y, xlim, ylim, logx, logy, fixed)
+            # traced over the values swept (not the cells' outer edges: a delay below zero means nothing)
+            traced = _trace_boundary(ax, layout, ax_x, ax_y, (xs[0], xs[-1]), (ys[0], ys[-1]), logx, logy, fixed)
             drawn_boundary = drawn_boundary or traced
             if value is not None:
                 ax.set_title(f"{third} = {value:g}", fontsize=9)
@@ -325,9 +325,8 @@ def draw(directory: str | Path, metric: str = "sync_rms", fmt: str = "png") -> S
             handles.append(Line2D([], [], color="black", linestyle="--", label=f"{drawn_boundary} (margin 1)"))
         elif drawn_boundary:
             notes.append(drawn_boundary)
-        grid_axes.flat[0].legend(handles=handles, loc="lower left", bbox_to_anchor=(0.0, 1.02 if not third else 1.12),
-                                 fontsize=8, frameon=False, ncol=2)
         fig.suptitle(f"stability map: {label}" + (f", one map per {third}" if third else ""))
+        fig.legend(handles=handles, loc="outside lower center", fontsize=8, frameon=False, ncol=2)
         save(fig, "stability_map")
     elif len(num) >= 2:
         ax_x, ax_y = num[0]["name"], num[1]["name"]
