@@ -6,6 +6,7 @@ a fresh folder each time), unless it says in-process. Paired figures are measure
 
     python scripts/bench_sweep.py            # everything (about 6 minutes on 2 cores)
     python scripts/bench_sweep.py --quick    # smaller counts, the same rows
+    python scripts/bench_sweep.py --baseline /tmp/old   # also an older checkout's telesurg, interleaved
 
 Rows:
   1. 5,000 runs of 0.05 s, --jobs 2, --no-report: wall                       (target <= 5 s)
@@ -51,12 +52,17 @@ def map_spec(side: int, duration: float) -> str:
             f"controller.pd.stiffness = {gains}\n")
 
 
-def command(spec: Path, out: Path, *extra: str) -> tuple[float, int, str]:
-    """(wall seconds, peak RSS in kB of the child, stdout) of one whole sweep command."""
+BASELINE: list[str] = []  # --baseline: an older checkout whose telesurg the same commands also run
+
+
+def command(spec: Path, out: Path, *extra: str, baseline: bool = False) -> tuple[float, int, str]:
+    """(wall seconds, peak RSS in kB of the child, stdout) of one whole sweep command (``baseline``: the
+    older checkout's, first on PYTHONPATH)."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    env = {**os.environ, "PYTHONPATH": BASELINE[0]} if baseline else None
     start = time.perf_counter()
     proc = subprocess.run([sys.executable, "-m", "telesurg", "sweep", str(spec), "--out", str(out), *extra],
-                          capture_output=True, text=True)
+                          capture_output=True, text=True, env=env)
     wall = time.perf_counter() - start
     if proc.returncode != 0:
         raise SystemExit(f"sweep failed ({proc.returncode}): {proc.stderr.strip()[-400:]}")
@@ -91,6 +97,12 @@ own = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 workers = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
 print(json.dumps({"peak_mb": own, "worker_mb": workers, "status": status}))
 """
+
+
+def _runs_wall(stdout: str) -> float:
+    """The sweep's own time for its runs, from its closing line ("N runs in X s (...)")."""
+    first = stdout.strip().splitlines()[0]
+    return float(first.split(" runs in ")[1].split(" s ")[0])
 
 
 def medians(pairs: list[tuple[float, ...]]) -> tuple[float, ...]:
@@ -174,7 +186,11 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="smaller counts (rows 5 and 6 scaled down)")
     parser.add_argument("--trials", type=int, default=3)
+    parser.add_argument("--baseline", metavar="CHECKOUT", help="an older checkout: rows 1, 2 and 6 also run its "
+                        "telesurg, interleaved, and print the ratio (git worktree add /tmp/old REV)")
     args = parser.parse_args()
+    if args.baseline:
+        BASELINE.append(str(Path(args.baseline).resolve()))
     big, long_runs = (20_000, 200) if args.quick else (100_000, 1_000)
     side = int(round(big ** 0.5))
     print(f"machine: {os.cpu_count()} cores; python {sys.version.split()[0]}; {time.strftime('%Y-%m-%d')}")
@@ -183,16 +199,25 @@ def main() -> None:
         short = write_spec(folder, "short", random_spec(5000, 0.05))
         five = write_spec(folder, "five", random_spec(160, 5.0))
         trials_short, trials_five = [], []
+        base = bool(BASELINE)
         for k in range(args.trials):
-            trials_short.append((command(short, folder / f"s{k}", "--jobs", "2", "--no-report")[0],))
-            one = command(five, folder / f"a{k}", "--jobs", "1")[0]
-            two = command(five, folder / f"b{k}", "--jobs", "2")[0]
-            trials_five.append((one, two))
-        (short_wall,), (one, two) = medians(trials_short), medians(trials_five)
-        print(f"  1. 5,000 runs of 0.05 s, whole command, --jobs 2, --no-report: {short_wall:.2f} s   (target <= 5 s)")
+            s_new = command(short, folder / f"s{k}", "--jobs", "2", "--no-report")
+            s_old = command(short, folder / f"so{k}", "--jobs", "2", "--no-report", baseline=True) if base else None
+            one = command(five, folder / f"a{k}", "--jobs", "1")
+            two = command(five, folder / f"b{k}", "--jobs", "2")
+            two_old = command(five, folder / f"bo{k}", "--jobs", "2", baseline=True) if base else None
+            trials_short.append((s_new[0], _runs_wall(s_new[2]), s_old[0] if base else 0.0))
+            trials_five.append((one[0], two[0], _runs_wall(one[2]), _runs_wall(two[2]), two_old[0] if base else 0.0))
+        short_wall, short_runs, short_old = medians(trials_short)
+        one, two, one_runs, two_runs, two_old = medians(trials_five)
+        print(f"  1. 5,000 runs of 0.05 s, whole command, --jobs 2, --no-report: {short_wall:.2f} s   (target <= 5 s)"
+              f"; its runs {short_runs:.2f} s" + (f"; the baseline's whole command {short_old:.2f} s" if base else ""))
         print(f"  2. 160 runs of 5 s, whole command with its figure, --jobs 2: {two:.2f} s, "
-              f"{160 * 5 / two:,.0f}x real time   (target >= 600x)")
-        print(f"  3. the same, --jobs 1: {one:.2f} s: 2 jobs against 1: {one / two:.2f}x   (target >= 1.8x)")
+              f"{160 * 5 / two:,.0f}x real time   (target >= 600x); its runs alone {two_runs:.2f} s, "
+              f"{160 * 5 / two_runs:,.0f}x" + (f"; the baseline's whole command {two_old:.2f} s, "
+                                               f"{160 * 5 / two_old:,.0f}x" if base else ""))
+        print(f"  3. the same, --jobs 1: {one:.2f} s: 2 jobs against 1: {one / two:.2f}x   (target >= 1.8x); "
+              f"its runs alone {one_runs:.2f} s against {two_runs:.2f} s: {one_runs / two_runs:.2f}x")
         short_run_profile(2000)
         grid = write_spec(folder, "grid", map_spec(side, 0.02))
         wall, peak, worker = rss_of(grid, folder / "grid", "--no-report", "--max-runs", str(side * side))
@@ -203,8 +228,13 @@ def main() -> None:
               f"{report:.2f} s as `telesurg sweep-report`   (target < 1 s)")
         long = write_spec(folder, "long", random_spec(long_runs, 20.0))
         wall = command(long, folder / "long", "--no-report")[0]
-        print(f"  6. {long_runs:,} runs of 20 s, every core, whole command: {wall:.1f} s, "
-              f"{long_runs * 20 / wall:,.0f}x real time   (target >= 744x)")
+        line = (f"  6. {long_runs:,} runs of 20 s, every core, whole command: {wall:.1f} s, "
+                f"{long_runs * 20 / wall:,.0f}x real time   (target >= 744x, as before or better)")
+        if base:
+            old_wall = command(long, folder / "long_old", "--no-report", baseline=True)[0]
+            line += (f"; the baseline's {old_wall:.1f} s, {long_runs * 20 / old_wall:,.0f}x: "
+                     f"{old_wall / wall:.2f}x faster")
+        print(line)
     fixed = subprocess.run([sys.executable, "-c", "import time; t = time.perf_counter(); import telesurg.sweep.run, "
                             "telesurg.runner; from telesurg.engine.native import callback; callback(); "
                             "print(time.perf_counter() - t)"], capture_output=True, text=True, check=True)

@@ -347,7 +347,7 @@ def test_a_misspelled_sweep_name_lists_the_shipped_ones(tmp_path):
     status, _, err = cli("sweep", "law-leage", "--out", tmp_path / "out")
     assert status == 2
     one_line(err, "law-leage: no such sweep spec (shipped: delay-gain-map, dvrk-pf-stability, law-league, "
-                  "passivity-league, tissue-stiffness)")
+             "passivity-league, pd-stability-map, tissue-stiffness)")
 
 
 def test_the_closing_line_counts_this_invocation_then_the_whole_table():
