@@ -292,6 +292,53 @@ def test_logs_failed_keeps_exactly_the_failed_runs_logs(tmp_path):
     assert summary["status"] == "diverged"
 
 
+def _ray_batch_workers() -> list[int]:
+    """PIDs of the Ray worker processes running a batch of a sweep (process title ray::_ray_batch)."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                if b"ray::_ray_batch" in (entry / "cmdline").read_bytes():
+                    found.append(int(entry.name))
+            except OSError:
+                continue
+    return found
+
+
+@pytest.mark.xdist_group("ray")
+@pytest.mark.skipif(os.environ.get("TELESURG_SKIP_RAY") == "1", reason="TELESURG_SKIP_RAY=1")
+def test_a_ray_worker_killed_mid_sweep_costs_its_batch_again_and_the_table_is_the_local_one(tmp_path):
+    """Ray re-runs the batch a killed worker held (runs are deterministic): no row lost, none twice."""
+    import threading
+
+    ray = pytest.importorskip("ray")
+    data = {"set": {"simulation": {"duration": 1.0}}, "random": {"n": 1200, "seed": 5, "controller": {
+        "coupling_gain": {"uniform": [1.0, 10.0]}}}}
+    run_sweep(load_sweep(data=data), tmp_path / "local", jobs=2)
+    killed = []
+    try:
+        ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+        sweep = threading.Thread(target=run_sweep, args=(load_sweep(data=data), tmp_path / "ray"),
+                                 kwargs={"ray": None})
+        sweep.start()
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and not killed and sweep.is_alive():
+            workers = _ray_batch_workers()
+            if workers and ResultStore(tmp_path / "ray").part_files():
+                os.kill(workers[0], signal.SIGKILL)
+                killed.append(workers[0])
+            time.sleep(0.02)
+        sweep.join(timeout=300)
+    finally:
+        ray.shutdown()
+    assert killed, "no Ray worker was running a batch once the first rows were in"
+    strip = ("wall_seconds", "real_time_factor", "cpu_seconds")
+    local, remote = ({r["run"]: {k: v for k, v in r.items() if k not in strip}
+                      for r in pq.read_table(tmp_path / name / "results.parquet").to_pylist()}
+                     for name in ("local", "ray"))
+    assert len(remote) == 1200 and local == remote
+
+
 @pytest.mark.xdist_group("ray")
 @pytest.mark.skipif(os.environ.get("TELESURG_SKIP_RAY") == "1", reason="TELESURG_SKIP_RAY=1")
 def test_a_sweep_on_a_local_ray_instance_equals_the_local_sweep(tmp_path):
