@@ -177,7 +177,8 @@ def test_the_pd_map_s_boundary_is_nuno_s_curve_where_the_margin_is_one(tmp_path)
     assert condition.law == "pd"
     assert margin(np.array(0.1), np.array(200.0)) == pytest.approx(1.0, rel=1e-12)  # closed form: 4*20^2/(200^2*0.2^2)
     fig, ax = plt.subplots()
-    label = _trace_boundary(ax, layout, "delay", "controller.pd.stiffness", (0.01, 0.2), (20.0, 400.0), False, True)
+    label = _trace_boundary(ax, layout, "delay", "controller.pd.stiffness", np.array([0.01, 0.2]),
+                            np.array([20.0, 400.0]), ("linear", "log"))
     assert label.startswith("Nuno et al.")
     vertices = np.concatenate([p.vertices for c in ax.get_children() if isinstance(c, ContourSet)
                                for p in c.get_paths()])
@@ -185,6 +186,15 @@ def test_the_pd_map_s_boundary_is_nuno_s_curve_where_the_margin_is_one(tmp_path)
     assert np.allclose(vertices[:, 0] * vertices[:, 1], 20.0, rtol=0.02)
     report = draw(folder)
     assert [p.name for p in report.figures] == ["stability_map.png"]
+
+
+def test_a_map_lays_out_even_values_linearly_geometric_ones_on_a_log_scale_and_others_as_equal_cells():
+    from telesurg.sweep.report import axis_mode
+
+    assert axis_mode(np.array([0.0, 0.2, 0.4, 0.6, 0.8])) == "linear"
+    assert axis_mode(np.array([0.3, 1.0, 3.0, 10.0, 30.0, 100.0])) == "log"
+    assert axis_mode(np.array([0.0, 0.025, 0.05, 0.1, 0.2, 0.4, 0.8])) == "index"  # a zero, then doubling
+    assert axis_mode(np.array([1.0, 5.0, 10.0, 20.0, 40.0, 80.0])) == "index"
 
 
 def test_passive_pd_draws_lee_spong_s_boundary_only_for_a_given_dissipation(tmp_path):

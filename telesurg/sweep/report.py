@@ -179,14 +179,14 @@ def boundary(layout: _Layout, x: str, y: str, fixed: dict[str, float] | None = N
     return condition, margin
 
 
-def _trace_boundary(ax, layout: _Layout, x: str, y: str, xlim, ylim, logx: bool, logy: bool,
+def _trace_boundary(ax, layout: _Layout, x: str, y: str, xs: np.ndarray, ys: np.ndarray, modes: tuple[str, str],
                     fixed: dict[str, float] | None = None) -> str | None:
+    """Draw the law's analytic boundary (margin = 1) over the values swept, in the map's coordinates."""
     found = boundary(layout, x, y, fixed)
     if found is None:
         return None
     condition, margin = found
-    gx = np.geomspace(*xlim, BOUNDARY_POINTS) if logx else np.linspace(*xlim, BOUNDARY_POINTS)
-    gy = np.geomspace(*ylim, BOUNDARY_POINTS) if logy else np.linspace(*ylim, BOUNDARY_POINTS)
+    (gx, px), (gy, py) = (_trace_points(v, mode) for v, mode in ((xs, modes[0]), (ys, modes[1])))
     mx, my = np.meshgrid(gx, gy)
     m = margin(mx, my)
     if m is None:
@@ -195,10 +195,38 @@ def _trace_boundary(ax, layout: _Layout, x: str, y: str, xlim, ylim, logx: bool,
     finite = np.where(np.isfinite(m), m, 1e12)
     if not (finite.min() < 1.0 < finite.max()):
         return f"{condition.label}: not crossed in this range"
-    ax.contour(mx, my, np.log(np.maximum(finite, 1e-300)), levels=[0.0], colors="white", linewidths=2.2)
-    ax.contour(mx, my, np.log(np.maximum(finite, 1e-300)), levels=[0.0], colors="black", linewidths=1.0,
-               linestyles="--")
+    level = np.log(np.maximum(finite, 1e-300))
+    px, py = np.meshgrid(px, py)  # where those points are drawn (an index axis: between its cells)
+    ax.contour(px, py, level, levels=[0.0], colors="white", linewidths=2.2)
+    ax.contour(px, py, level, levels=[0.0], colors="black", linewidths=1.0, linestyles="--")
     return condition.label
+
+
+def _trace_points(values: np.ndarray, mode: str) -> tuple[np.ndarray, np.ndarray]:
+    """(values at which to evaluate the margin, where they are drawn) along one axis of a map."""
+    if mode == "log":
+        v = np.geomspace(values[0], values[-1], BOUNDARY_POINTS)
+        return v, v
+    if mode == "index":  # piecewise linear between the swept values, drawn on the cells' positions
+        at = np.linspace(0.0, values.size - 1.0, BOUNDARY_POINTS)
+        return np.interp(at, np.arange(values.size), values), at
+    v = np.linspace(values[0], values[-1], BOUNDARY_POINTS)
+    return v, v
+
+
+def axis_mode(values: np.ndarray) -> str:
+    """How a map lays out a numeric axis's sorted values: "linear" when evenly spaced (within 1.5x),
+    "log" when positive and evenly spaced in ratio, else "index" (one equal cell per value, labelled)."""
+    if values.size <= 2:
+        return "log" if values.size == 2 and values[0] > 0 and values[1] >= 100 * values[0] else "linear"
+    steps = np.diff(values)
+    if steps.min() > 0 and steps.max() <= 1.5 * steps.min():
+        return "linear"
+    if values[0] > 0:
+        ratios = values[1:] / values[:-1]
+        if ratios.max() <= 1.5 * ratios.min() or (ratios.max() - 1) <= 1.5 * (ratios.min() - 1):
+            return "log"
+    return "index"
 
 
 def _cells(cx, cy, y, diverged):
@@ -224,27 +252,35 @@ def _norm(matplotlib, values: np.ndarray):
 
 
 def _heat_map(ax, matplotlib, xs, ys, grid, bad, norm, annotate: bool):
+    """The metric's cells over two numeric axes, each laid out by :func:`axis_mode`; returns (mesh, modes)."""
     from matplotlib.colors import ListedColormap
 
-    logx, logy = _log_axis(xs), _log_axis(ys)
-    ex, ey = _edges(xs, logx), _edges(ys, logy)
+    modes = axis_mode(xs), axis_mode(ys)
+    ex, ey = (_edges(v, m == "log") if m != "index" else np.arange(v.size + 1) - 0.5
+              for v, m in ((xs, modes[0]), (ys, modes[1])))
     mesh = ax.pcolormesh(ex, ey, np.ma.masked_invalid(grid), cmap="viridis", norm=norm, rasterized=True,
                          shading="flat")
     if bad.any():
         ax.pcolormesh(ex, ey, np.ma.masked_where(~bad, np.ones_like(grid)), cmap=ListedColormap(["#d62728"]),
                       alpha=0.55, rasterized=True, shading="flat")
-    if logx:
-        ax.set_xscale("log")
-    if logy:
-        ax.set_yscale("log")
+    for values, mode, scale, ticks in ((xs, modes[0], ax.set_xscale, ax.set_xticks),
+                                       (ys, modes[1], ax.set_yscale, ax.set_yticks)):
+        if mode == "log":
+            scale("log")
+        elif mode == "index":
+            every = max(1, int(np.ceil(values.size / 12)))
+            at = np.arange(0, values.size, every)
+            ticks(at, [f"{values[k]:g}" for k in at])
+    cx = np.arange(xs.size) if modes[0] == "index" else xs
+    cy = np.arange(ys.size) if modes[1] == "index" else ys
     if annotate and grid.size <= ANNOTATED_CELLS:
         for (i, j), v in np.ndenumerate(grid):
             if np.isfinite(v):
-                ax.text(xs[j], ys[i], f"{v:.3g}", ha="center", va="center", fontsize=7,
+                ax.text(cx[j], cy[i], f"{v:.3g}", ha="center", va="center", fontsize=7,
                         color="white" if norm is None or norm(v) < 0.6 else "black")
     ax.set_xlim(ex[0], ex[-1])
     ax.set_ylim(ey[0], ey[-1])
-    return mesh, (ex[0], ex[-1]), (ey[0], ey[-1]), logx, logy
+    return mesh, modes
 
 
 def _panels(values: np.ndarray) -> list[float]:
@@ -304,10 +340,10 @@ def draw(directory: str | Path, metric: str = "sync_rms", fmt: str = "png") -> S
             ax = grid_axes.flat[k]
             at = np.ones(len(y), dtype=bool) if value is None else cz == value
             xs, ys, cells, bad = _cells(cx[at], cy[at], y[at], diverged[at])
-            mesh, _, _, logx, logy = _heat_map(ax, matplotlib, xs, ys, cells, bad, norm, annotate=len(panels) == 1)
+            mesh, modes = _heat_map(ax, matplotlib, xs, ys, cells, bad, norm, annotate=len(panels) == 1)
             fixed = {third: value} if third else None
             # traced over the values swept (not the cells' outer edges: a delay below zero means nothing)
-            traced = _trace_boundary(ax, layout, ax_x, ax_y, (xs[0], xs[-1]), (ys[0], ys[-1]), logx, logy, fixed)
+            traced = _trace_boundary(ax, layout, ax_x, ax_y, xs, ys, modes, fixed)
             drawn_boundary = drawn_boundary or traced
             if value is not None:
                 ax.set_title(f"{third} = {value:g}", fontsize=9)
@@ -345,7 +381,9 @@ def draw(directory: str | Path, metric: str = "sync_rms", fmt: str = "png") -> S
         if logy:
             ax.set_yscale("log")
         fig.colorbar(points, ax=ax, label=label)
-        traced = _trace_boundary(ax, layout, ax_x, ax_y, ax.get_xlim(), ax.get_ylim(), logx, logy)
+        sx, sy = (np.sort(v[np.isfinite(v)]) for v in (cx, cy))
+        traced = _trace_boundary(ax, layout, ax_x, ax_y, sx[[0, -1]], sy[[0, -1]],
+                                 ("log" if logx else "linear", "log" if logy else "linear"))
         if traced and "not crossed" not in traced:
             ax.plot([], [], "k--", label=f"{traced} (margin 1)")
         elif traced:
