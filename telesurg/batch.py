@@ -61,7 +61,7 @@ def run_many(scenarios: Sequence[Scenario], *, threads: int | None = None,
         if not hasattr(local, "slot"):
             local.slot = RunSlot()
         result = simulate(scenarios[i], dirs[i], progress=False, scene=scene, callback_installed=True,
-                          overlap=False, slot=local.slot)
+                          overlap=False, slot=local.slot, cpu_time=False)
         summary = result.summary()
         if on_done is not None:
             on_done(i, summary)

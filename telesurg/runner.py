@@ -149,7 +149,8 @@ class Simulation:
     """
 
     def __init__(self, scenario: Scenario, outputs=(), *, plant: Plant | None = None, chunk: int = CHUNK,
-                 overlap: bool = True, callback_installed: bool = False, operator=None, slot=None) -> None:
+                 overlap: bool = True, callback_installed: bool = False, operator=None, slot=None,
+                 cpu_time: bool = True) -> None:
         from telesurg.run_outputs import McapLog
 
         self.scenario = scenario
@@ -165,6 +166,9 @@ class Simulation:
         self.context = None
         self.writer = None
         self.scene = None
+        # process CPU time: two clock_gettime(CLOCK_PROCESS_CPUTIME_ID) calls, ~70 us each on a VM, and
+        # meaningless when other runs step on other threads (a sweep's runs leave it at 0)
+        self.cpu_time = cpu_time
 
     def _open(self) -> None:
         from telesurg.run_outputs import Operator
@@ -200,7 +204,7 @@ class Simulation:
         status, message = "ok", ""
         interrupted: KeyboardInterrupt | None = None
         end_t: float | None = None
-        start, cpu_start = time.perf_counter(), time.process_time()
+        start, cpu_start = time.perf_counter(), time.process_time() if self.cpu_time else 0.0
         overlap = self.overlap
         pool = ThreadPoolExecutor(1, thread_name_prefix="telesurg-step") if overlap else None
         # The worker takes the GIL back for a moment at each chunk's end: ask for it to be handed
@@ -278,7 +282,8 @@ class Simulation:
                 pass
             raise
         finally:
-            wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
+            wall = time.perf_counter() - start
+            cpu = time.process_time() - cpu_start if self.cpu_time else 0.0
             closing_t = run.steps_done * dt if end_t is None else end_t
             for output in reversed(self.outputs):
                 output.close(self, status, message, closing_t)
@@ -320,6 +325,7 @@ def simulate(
     operator=None,
     slot=None,
     signals=None,
+    cpu_time: bool = True,
 ) -> RunResult:
     """Run a scenario to its end (or divergence); log to out_dir/run.mcap if given.
 
@@ -346,6 +352,7 @@ def simulate(
             buffer (many short runs on one thread; native engine only, the result is the same).
         signals: a telesurg.run_outputs.Signals: it collects /telesurg/state's fields as arrays, in
             memory, with or without a log (the Python API's telesurg.run).
+        cpu_time: measure the process's CPU time over the loop (RunResult.cpu_seconds; False: 0).
     """
     from telesurg.run_outputs import ChunkHook, LiveServer, McapLog, Operator, Pacing, Progress, Scene
 
@@ -375,5 +382,5 @@ def simulate(
     simulation = Simulation(scenario, outputs, plant=plant, chunk=chunk, overlap=overlap,
                             callback_installed=callback_installed,
                             operator=operator.component if operator is not None else None,
-                            slot=slot if scenario.simulation.engine == "native" else None)
+                            slot=slot if scenario.simulation.engine == "native" else None, cpu_time=cpu_time)
     return simulation.run_loop()

@@ -92,7 +92,7 @@ def _simulate(scenario, log: Path | None, callback_installed: bool, slot=None) -
     from telesurg.runner import simulate
 
     result = simulate(scenario, log, progress=False, scene=log is not None,
-                      callback_installed=callback_installed, overlap=False, slot=slot)
+                      callback_installed=callback_installed, overlap=False, slot=slot, cpu_time=False)
     return result.summary()
 
 
