@@ -8,7 +8,7 @@ The Python API (telesurg.api), imported on first use so that ``import telesurg``
 - ``telesurg.make_scenario(name, **overrides) -> Scenario``, validated.
 """
 
-__version__ = "0.1.0"
+from telesurg._version import __version__ as __version__  # the package version, re-exported
 
 _API = ("run", "run_many", "make_scenario", "Result")
 

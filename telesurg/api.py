@@ -17,7 +17,6 @@ Bad input raises telesurg.config.ConfigError (a ValueError) with the same one li
 from __future__ import annotations
 
 import json
-import tempfile
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -160,16 +159,6 @@ def sweep(spec: str | Path | Mapping[str, Any], out: str | Path | None = None, *
         out: the sweep's folder (resumable: finished runs are kept); default: a temporary one,
             removed once the table is read.
     """
-    from telesurg.sweep.run import run_sweep
-    from telesurg.sweep.spec import DEFAULT_MAX_RUNS, load_sweep, spec_path
-    from telesurg.sweep.table import read_table
+    from telesurg.sweep.run import sweep_table
 
-    limit = max_runs or DEFAULT_MAX_RUNS
-    loaded = load_sweep(data=spec, max_runs=limit) if isinstance(spec, Mapping) else \
-        load_sweep(spec_path(str(spec)), max_runs=limit)
-    if out is not None:
-        run_sweep(loaded, out, jobs=jobs, progress=progress)
-        return read_table(Path(out))
-    with tempfile.TemporaryDirectory(prefix="telesurg-sweep-") as folder:
-        run_sweep(loaded, Path(folder) / "sweep", jobs=jobs, progress=progress)
-        return read_table(Path(folder) / "sweep")
+    return sweep_table(spec, out, jobs=jobs, progress=progress, max_runs=max_runs)

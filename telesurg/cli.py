@@ -17,7 +17,7 @@ import signal
 import sys
 from pathlib import Path
 
-from telesurg import __version__
+from telesurg._version import __version__
 from telesurg.outputs import (
     RUN_DERIVED,
     OutputError,

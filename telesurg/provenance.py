@@ -14,8 +14,8 @@ import platform
 from importlib import metadata
 from pathlib import Path
 
-from telesurg import __version__
 from telesurg._git import BUILD_GIT_FILE, git_state
+from telesurg._version import __version__
 from telesurg.scenario import Scenario
 
 PACKAGES = ("mujoco", "numpy", "scipy", "foxglove-sdk", "mcap", "orjson")

@@ -20,8 +20,8 @@ from pathlib import Path
 
 import mujoco
 
-from telesurg import __version__
 from telesurg import layout as L
+from telesurg._version import __version__
 from telesurg.engine.components import fill, lay_out, pack, repacked, without_draws
 from telesurg.engine.mjdata import verify
 from telesurg.engine.run import BufferRun

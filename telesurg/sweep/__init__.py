@@ -19,9 +19,9 @@ class _CallableSweep(types.ModuleType):
     """``telesurg.sweep(spec, out=None, ...)`` is telesurg.api.sweep; the package is still the package."""
 
     def __call__(self, spec, out=None, **options):
-        from telesurg.api import sweep
+        from telesurg.sweep.run import sweep_table
 
-        return sweep(spec, out, **options)
+        return sweep_table(spec, out, **options)
 
 
 sys.modules[__name__].__class__ = _CallableSweep

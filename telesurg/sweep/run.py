@@ -401,6 +401,27 @@ def run_sweep(sweep: Sweep, out_dir: str | Path, *, jobs: int | None = None, ray
     return outcome
 
 
+def sweep_table(spec, out: str | Path | None = None, *, jobs: int | None = None, progress: bool = False,
+                max_runs: int | None = None):
+    """A spec (a file, a shipped name, or its TOML data as a dict) run into ``out`` (default: a temporary
+    folder, removed once read); its results table (telesurg.api.sweep, and ``telesurg.sweep(...)``)."""
+    import tempfile
+    from collections.abc import Mapping
+
+    from telesurg.sweep.spec import DEFAULT_MAX_RUNS, load_sweep, spec_path
+    from telesurg.sweep.table import read_table
+
+    limit = max_runs or DEFAULT_MAX_RUNS
+    loaded = load_sweep(data=spec, max_runs=limit) if isinstance(spec, Mapping) else \
+        load_sweep(spec_path(str(spec)), max_runs=limit)
+    if out is not None:
+        run_sweep(loaded, out, jobs=jobs, progress=progress)
+        return read_table(Path(out))
+    with tempfile.TemporaryDirectory(prefix="telesurg-sweep-") as folder:
+        run_sweep(loaded, Path(folder) / "sweep", jobs=jobs, progress=progress)
+        return read_table(Path(folder) / "sweep")
+
+
 def _progress(total: int, enabled: bool | None):
     if enabled is None:
         enabled = sys.stderr.isatty()
