@@ -1,5 +1,3 @@
-import sys
+from telesurg.cli import exit_main
 
-from telesurg.cli import main
-
-sys.exit(main())
+exit_main()

@@ -586,5 +586,25 @@ def main(argv: list[str] | None = None) -> int:
     return status
 
 
+def exit_main() -> None:
+    """The ``telesurg`` command: :func:`main`, then the process ends at once with its status.
+
+    Python's teardown of numba, MuJoCo and pyarrow costs about 0.4 s a command, and there is nothing
+    left for it to do: every file a command writes is closed and renamed into place before main
+    returns, and its pools, threads and servers are shut down. A process that loaded Ray exits the
+    usual way, since Ray's exit handler stops the local instance it started.
+    """
+    status = main()
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except BrokenPipeError:
+        _quiet_stdout()
+        status = BROKEN_PIPE_STATUS
+    if "ray" in sys.modules:
+        sys.exit(status)
+    os._exit(status if isinstance(status, int) else 1)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    exit_main()
