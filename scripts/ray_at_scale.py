@@ -22,6 +22,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from telesurg.sweep.run import ray_batch_workers
+
 TIMING = ("wall_seconds", "real_time_factor", "cpu_seconds")
 
 
@@ -47,19 +49,6 @@ def rows_of(out: Path) -> dict[str, dict]:
 
     return {r["run"]: {k: v for k, v in r.items() if k not in TIMING}
             for r in pq.read_table(out / "results.parquet").to_pylist()}
-
-
-def ray_workers() -> list[int]:
-    """PIDs of Ray worker processes running a batch (their process title is ray::_ray_batch)."""
-    found = []
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                if b"ray::_ray_batch" in (entry / "cmdline").read_bytes():
-                    found.append(int(entry.name))
-            except OSError:
-                continue
-    return found
 
 
 def wait_for_rows(out: Path, n: int, timeout: float = 120.0) -> None:
@@ -98,7 +87,7 @@ def main() -> int:
             start = time.perf_counter()
             proc = sweep(spec, folder / "ray", "--ray", address, wait=False)
             wait_for_rows(folder / "ray", max(1, args.runs // 20))
-            victims = ray_workers()
+            victims = ray_batch_workers()
             if victims:
                 os.kill(victims[0], signal.SIGKILL)
             _, err = proc.communicate(timeout=1800)

@@ -17,6 +17,7 @@ from _cli import cli, one_line
 from telesurg.provenance import scenario_hash
 from telesurg.runner import simulate
 from telesurg.sweep import SweepError, load_sweep, run_sweep
+from telesurg.sweep.run import ray_batch_workers
 from telesurg.sweep.table import PARTS, ResultStore, summary_row
 
 SHORT = {"set": {"simulation": {"duration": 0.5}}}
@@ -292,19 +293,6 @@ def test_logs_failed_keeps_exactly_the_failed_runs_logs(tmp_path):
     assert summary["status"] == "diverged"
 
 
-def _ray_batch_workers() -> list[int]:
-    """PIDs of the Ray worker processes running a batch of a sweep (process title ray::_ray_batch)."""
-    found = []
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                if b"ray::_ray_batch" in (entry / "cmdline").read_bytes():
-                    found.append(int(entry.name))
-            except OSError:
-                continue
-    return found
-
-
 @pytest.mark.xdist_group("ray")
 @pytest.mark.skipif(os.environ.get("TELESURG_SKIP_RAY") == "1", reason="TELESURG_SKIP_RAY=1")
 def test_a_ray_worker_killed_mid_sweep_costs_its_batch_again_and_the_table_is_the_local_one(tmp_path):
@@ -323,7 +311,7 @@ def test_a_ray_worker_killed_mid_sweep_costs_its_batch_again_and_the_table_is_th
         sweep.start()
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline and not killed and sweep.is_alive():
-            workers = _ray_batch_workers()
+            workers = ray_batch_workers()
             if workers and ResultStore(tmp_path / "ray").part_files():
                 os.kill(workers[0], signal.SIGKILL)
                 killed.append(workers[0])

@@ -157,6 +157,22 @@ def _ray_batch(sweep: Sweep, indices: list[int], logs: list[str | None]) -> list
     return run_indices(sweep, indices, logs, False)
 
 
+def ray_batch_workers() -> list[int]:
+    """PIDs of this machine's Ray worker processes running a batch of a sweep (their process title is
+    ray::_ray_batch, after :func:`_ray_batch`); Linux's /proc, else none. For killing one mid-sweep
+    (scripts/ray_at_scale.py, the tests)."""
+    found = []
+    proc = Path("/proc")
+    for entry in proc.iterdir() if proc.is_dir() else ():
+        if entry.name.isdigit():
+            try:
+                if b"ray::_ray_batch" in (entry / "cmdline").read_bytes():
+                    found.append(int(entry.name))
+            except OSError:
+                continue
+    return found
+
+
 # -- backends --------------------------------------------------------------------------------------
 
 def _native(sweep: Sweep) -> bool:
