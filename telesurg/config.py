@@ -46,11 +46,31 @@ def spec(default: Any, unit: str = "", *, gt: float | None = None, ge: float | N
          nan_ok: bool = False, row_widths: tuple[int, ...] | None = None) -> Any:
     """A config field with its unit, bounds and (for vectors) length.
 
-    Args:
-        check: an extra validator, called with (key, coerced value); it raises ConfigError.
-        min_length: for variable-length vectors and row lists, the fewest entries allowed.
-        nan_ok: a vector's entries may also be NaN (written ``nan`` in TOML).
-        row_widths: for a list of variable-length rows, the lengths a row may have (all rows alike).
+    Parameters
+    ----------
+    default
+        The field's default value (a list, dict or config is copied per instance).
+    unit
+        The value's unit, as the reference shows it ("s", "N/m", "rad"); empty for none.
+    gt, ge, le, lt
+        Bounds on a number, or on each entry of a vector: greater than, at least, at most, less than.
+    length
+        For a fixed-length vector, its number of entries.
+    doc
+        What the key means: one sentence, shown in the scenario reference. Every key must have one.
+    check
+        An extra validator, called with (key, coerced value); it raises :class:`ConfigError`.
+    min_length
+        For variable-length vectors and row lists, the fewest entries allowed.
+    nan_ok
+        A vector's entries may also be NaN (written ``nan`` in TOML).
+    row_widths
+        For a list of variable-length rows, the lengths a row may have (all rows alike).
+
+    Returns
+    -------
+    dataclasses.Field
+        The field, with its declaration in ``metadata``.
     """
     meta = {"unit": unit, "gt": gt, "ge": ge, "le": le, "lt": lt, "length": length, "doc": doc,
             "check": check, "min_length": min_length, "nan_ok": nan_ok, "row_widths": row_widths}
@@ -86,6 +106,7 @@ def to_dict(config: Any) -> dict[str, Any]:
 
 
 def describe_bounds(meta: Mapping[str, Any]) -> str:
+    """A number field's bounds in words, for a message: "a finite number >= 0 s"."""
     parts = []
     for key, op in (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<=")):
         if meta.get(key) is not None:
@@ -234,9 +255,29 @@ def build(cls: type, values: Any, prefix: str, base: Any = None,
           lengths: Mapping[str, tuple[int, str]] | None = None) -> Any:
     """A ``cls`` config from TOML-shaped ``values`` over ``base`` (default: cls()); validated.
 
-    Args:
-        lengths: for variable-length vector fields whose length is known here (an arm's joints),
-            field name -> (length, what the message adds after "expected a list of n ...").
+    Parameters
+    ----------
+    cls
+        The frozen config dataclass to build.
+    values
+        TOML-shaped data: a mapping of the keys to set.
+    prefix
+        The table's dotted name, for messages ("channel", "controller.pd").
+    base
+        The config the values are applied over (default: ``cls()``).
+    lengths
+        For variable-length vector fields whose length is known here (an arm's joints),
+        field name -> (length, what the message adds after "expected a list of n ...").
+
+    Returns
+    -------
+    object
+        A ``cls`` instance.
+
+    Raises
+    ------
+    ConfigError
+        On an unknown key or a value of the wrong type or out of bounds, in one line naming the key.
     """
     base = cls() if base is None else base
     if not isinstance(values, Mapping):
@@ -259,8 +300,68 @@ def build(cls: type, values: Any, prefix: str, base: Any = None,
     return dataclasses.replace(base, **changes)
 
 
-def reference_rows(config: Any, prefix: str) -> list[tuple[str, str, str, str]]:
-    """(key, default, unit, meaning) for every key of a config, sub-tables included."""
+class KeyRow(typing.NamedTuple):
+    """One scenario key as the reference documents it, all read from its field's declaration."""
+
+    key: str
+    default: str
+    unit: str
+    doc: str
+    type: str
+    bounds: str
+
+
+def type_name(hint: Any, meta: Mapping[str, Any]) -> str:
+    """A field's type in words, as the scenario reference shows it ("number", "list of 2 numbers", ...)."""
+    if _is_gain(hint):
+        return "number or list (one per joint)"
+    inner = _is_optional(hint)
+    if inner is not None:
+        return type_name(inner, meta)
+    origin = get_origin(hint)
+    if origin is Literal:
+        return "word"
+    if hint is float:
+        return "number"
+    names = {int: "integer", bool: "boolean", str: "string"}
+    if hint in names:
+        return names[hint]
+    if origin is tuple:
+        args = get_args(hint)
+        if len(args) == 2 and args[1] is Ellipsis:
+            row = args[0]
+            if get_origin(row) is tuple:
+                widths = meta.get("row_widths") or (len(get_args(row)),)
+                return f"list of rows of {' or '.join(map(str, widths))} numbers"
+            if meta.get("length") is not None:
+                return f"list of {meta['length']} numbers"
+            return "list of numbers"
+        return f"list of {meta.get('length') or len(args)} numbers"
+    if origin in (Mapping, dict) or hint in (dict, Mapping):
+        return "table"
+    return getattr(hint, "__name__", str(hint))
+
+
+def bounds_text(hint: Any, meta: Mapping[str, Any]) -> str:
+    """What values a field allows beyond its type: its bounds, its words, or its fewest entries."""
+    if get_origin(_is_optional(hint) or hint) is Literal:
+        return ", ".join(f'"{a}"' for a in get_args(_is_optional(hint) or hint))
+    parts = [f"{op} {meta[key]:g}" for key, op in (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<="))
+             if meta.get(key) is not None]
+    if meta.get("min_length"):
+        n = meta["min_length"]
+        parts.append(f"at least {n} {'entry' if n == 1 else 'entries'}")
+    if meta.get("nan_ok"):
+        parts.append("nan allowed")
+    return ", ".join(parts)
+
+
+def reference_rows(config: Any, prefix: str) -> list[KeyRow]:
+    """Every key of a config, sub-tables included, as :class:`KeyRow` (key, default, unit, doc, type, bounds).
+
+    A word key's allowed words are its ``bounds``; a default of None (derived from other keys) is shown as
+    "derived".
+    """
     rows = []
     hints = get_type_hints(type(config))
     for f in dataclasses.fields(config):
@@ -270,8 +371,7 @@ def reference_rows(config: Any, prefix: str) -> list[tuple[str, str, str, str]]:
             rows += reference_rows(value, key)
             continue
         doc = f.metadata.get("doc", "")
-        if get_origin(hints[f.name]) is Literal:
-            doc += ": " + ", ".join(f'"{a}"' for a in get_args(hints[f.name]))
         default = "derived" if value is None else json.dumps(plain(value))
-        rows.append((key, default, f.metadata.get("unit", ""), doc))
+        rows.append(KeyRow(key, default, f.metadata.get("unit", ""), doc, type_name(hints[f.name], f.metadata),
+                           bounds_text(hints[f.name], f.metadata)))
     return rows

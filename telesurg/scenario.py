@@ -19,6 +19,7 @@ import math
 import os
 import re
 import tomllib
+import typing
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -904,21 +905,44 @@ def load_scenario(path: str | Path | None = None, overrides: list[str] = ()) -> 
     return scenario_from_dict(data)
 
 
-def reference_rows() -> list[tuple[str, str, str, str, str]]:
-    """(section, key, default, unit, meaning) for every key: the README's table."""
+class ReferenceRow(typing.NamedTuple):
+    """One scenario key: its section, its key within the section, and its declaration (config.KeyRow)."""
+
+    section: str
+    key: str
+    default: str
+    unit: str
+    doc: str
+    type: str
+    bounds: str
+
+
+def reference_rows() -> list[ReferenceRow]:
+    """Every scenario key, in the order of the sections and their fields: the scenario reference's rows.
+
+    Read from the config classes' field declarations (:func:`telesurg.config.spec`), so the reference
+    cannot drift from what :func:`scenario_from_dict` accepts.
+    """
     rows = []
     base = Scenario()
     for section in dataclasses.fields(base):
-        for key, default, unit, doc in config_rows(getattr(base, section.name), section.name):
-            rows.append((section.name, key.partition(".")[2], default, unit, doc))
+        for row in config_rows(getattr(base, section.name), section.name):
+            rows.append(ReferenceRow(section.name, row.key.partition(".")[2], row.default, row.unit, row.doc,
+                                     row.type, row.bounds))
     return rows
 
 
+def _cell(text: str) -> str:
+    """Text for a Markdown table cell: pipes escaped."""
+    return text.replace("|", "\\|")
+
+
 def reference_table() -> str:
-    """The README's scenario reference, as a Markdown table."""
-    lines = ["| key | default | unit | meaning |", "|---|---|---|---|"]
-    for section, key, default, unit, doc in reference_rows():
-        lines.append(f"| `{section}.{key}` | `{default}` | {unit} | {doc} |")
+    """The scenario reference as a Markdown table: key, type, default, unit, allowed values, meaning."""
+    lines = ["| key | type | default | unit | allowed | meaning |", "|---|---|---|---|---|---|"]
+    for row in reference_rows():
+        lines.append(f"| `{row.section}.{row.key}` | {row.type} | `{_cell(row.default)}` | {_cell(row.unit)} | "
+                     f"{_cell(row.bounds)} | {_cell(row.doc)} |")
     return "\n".join(lines)
 
 

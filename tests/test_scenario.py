@@ -129,13 +129,18 @@ def test_cli_refuses_bad_input_with_exit_2_and_one_line(tmp_path, args):
     assert not (tmp_path / "o").exists()  # nothing ran
 
 
-def test_readme_documents_every_key_as_the_code_defines_it():
-    from pathlib import Path
-
+def test_the_reference_table_lists_every_key_with_its_type_bounds_and_doc():
+    """`telesurg scenario --reference` prints the table the site's scenario reference is generated from."""
     from telesurg.scenario import reference_table
 
-    readme = Path(__file__).resolve().parent.parent / "README.md"
-    assert reference_table() in readme.read_text()
+    table = reference_table().splitlines()
+    assert table[0] == "| key | type | default | unit | allowed | meaning |"
+    rows = reference_rows()
+    assert len(table) == len(rows) + 2
+    row = next(line for line in table if line.startswith("| `channel.forward_delay` |"))
+    assert row == "| `channel.forward_delay` | number | `0.1` | s | >= 0, <= 10000 | master to slave base delay, T_f |"
+    row = next(line for line in table if line.startswith("| `simulation.integrator` |"))
+    assert '| word | `"euler"` |  | "euler", "rk4", "implicitfast", "implicit" |' in row
 
 
 def test_an_unquoted_true_for_a_word_key_means_the_word():
