@@ -33,7 +33,22 @@ class Result:
 
     ``signals`` holds what :func:`telesurg.mcaplog.read_state_log` would read from the run's log,
     under the same names ("master.q", "slave.tip", "sync_error", "tissue_force", "energy.slave_in"...);
-    ``result[name]`` is ``result.signals[name]``.
+    ``result[name]`` is ``result.signals[name]`` (a KeyError naming the logged signals otherwise).
+
+    Parameters
+    ----------
+    scenario : telesurg.scenario.Scenario
+        The validated scenario that ran, overrides applied.
+    summary : dict
+        Its summary.json (MODELS.md section 6): ``status``, ``sync_error``, ``tissue``, ``energy``,
+        ``network``, ``controller``, ...
+    t : numpy.ndarray
+        (samples,) the logged samples' sim times, s.
+    signals : dict of str to numpy.ndarray
+        Each logged field of /telesurg/state by its dotted name, one row per sample (axis 0 along
+        ``t``), in the field's own units (rad, rad/s, N m, m, N, J, s).
+    out : pathlib.Path or None, optional
+        The folder holding run.mcap and summary.json, when the run was asked to write one.
     """
 
     scenario: Scenario
@@ -50,6 +65,13 @@ class Result:
 
     @property
     def status(self) -> str:
+        """How the run ended: ``summary["status"]``.
+
+        Returns
+        -------
+        str
+            "ok", "diverged", "failed" or "interrupted".
+        """
         return self.summary["status"]
 
 
@@ -65,7 +87,31 @@ def _keys(overrides: Mapping[str, Any] | None, keywords: Mapping[str, Any]) -> d
 
 def make_scenario(scenario: Scenario | str | Path | Mapping[str, Any] = "paper",
              overrides: Mapping[str, Any] | None = None, **keywords: Any) -> Scenario:
-    """A validated scenario: a Scenario, a shipped name, a scenario file, or TOML-shaped data, with keys set."""
+    """A validated scenario: a Scenario, a shipped name, a scenario file, or TOML-shaped data, with keys set.
+
+    Parameters
+    ----------
+    scenario : telesurg.scenario.Scenario, str, pathlib.Path or Mapping, default "paper"
+        A Scenario (copied, then the keys set), a named scenario (``telesurg scenarios`` lists them),
+        the path of a scenario file (``.toml``), or TOML-shaped data (a nested dict, missing keys
+        taking their defaults).
+    overrides : Mapping of str to object, optional
+        Scenario keys to set, by their dotted names (``{"controller.pd.stiffness": 50}``).
+    **keywords : object
+        More keys, ``__`` written for each dot (``controller__pd__stiffness=50``); they win over
+        ``overrides``.
+
+    Returns
+    -------
+    telesurg.scenario.Scenario
+        The scenario, validated with every key set.
+
+    Raises
+    ------
+    telesurg.config.ConfigError
+        A key that is not a scenario key, a value it refuses, an unknown name or an unreadable file
+        (a ValueError; the message is the one line the CLI prints).
+    """
     from telesurg.library import resolve
     from telesurg.scenario import read_scenario_file, replace_keys, scenario_from_dict
     from telesurg.sweep.spec import _assigned_data
@@ -92,10 +138,34 @@ def run(scenario_or_name: Scenario | str | Path | Mapping[str, Any] = "paper", o
         **keywords: Any) -> Result:
     """Run one scenario to its end; its summary and its logged signals, in memory.
 
-    Args:
-        out: also write run.mcap and summary.json there (default: no file at all).
-        overrides, keywords: scenario keys to set (see the module docstring).
-        scene: with ``out``, also log the Foxglove 3D scene.
+    A run that diverges is not an error: ``result.status`` is "diverged" and the signals stop where
+    it did.
+
+    Parameters
+    ----------
+    scenario_or_name : telesurg.scenario.Scenario, str, pathlib.Path or Mapping, default "paper"
+        What to run, as :func:`make_scenario` takes it: a Scenario, a named scenario, a scenario
+        file or TOML-shaped data.
+    out : str or pathlib.Path, optional
+        Also write run.mcap and summary.json into this folder (default: no file at all).
+    overrides : Mapping of str to object, optional
+        Scenario keys to set, by their dotted names (see the module docstring).
+    progress : bool, default False
+        Show a progress bar on stderr.
+    scene : bool, default False
+        With ``out``, also log the Foxglove 3D scene.
+    **keywords : object
+        More scenario keys, ``__`` written for each dot (``controller__law="pd"``).
+
+    Returns
+    -------
+    Result
+        The scenario that ran, its summary.json as a dict and its logged signals as arrays.
+
+    Raises
+    ------
+    telesurg.config.ConfigError
+        The scenario or a key is refused (a ValueError, in the CLI's one line).
     """
     from telesurg.run_outputs import Signals
     from telesurg.runner import simulate
@@ -107,7 +177,19 @@ def run(scenario_or_name: Scenario | str | Path | Mapping[str, Any] = "paper", o
 
 
 def summaries_table(summaries: Sequence[dict]):
-    """summary.json dicts as a pyarrow Table, one row each, flattened as a sweep's columns."""
+    """summary.json dicts as a pyarrow Table, one row each, flattened as a sweep's columns.
+
+    Parameters
+    ----------
+    summaries : Sequence of dict
+        summary.json dicts, as :meth:`telesurg.runner.RunResult.summary` makes them.
+
+    Returns
+    -------
+    pyarrow.Table
+        One row per summary, in order: ``status``, ``diverged_time`` (s or null), ``message``, then
+        the summary's numbers flattened to dotted columns (telesurg.sweep.table.flatten_summary).
+    """
     from telesurg.sweep.table import flatten_summary, rows_table
 
     rows = []
@@ -121,7 +203,30 @@ def summaries_table(summaries: Sequence[dict]):
 def run_many(scenarios: Sequence[Scenario | str | Mapping[str, Any]], jobs: int | None = None, *,
              progress: bool = False):
     """Run every scenario (native ones on ``jobs`` threads, each reusing its MjData); a pyarrow Table of
-    their summaries, a row each, in order."""
+    their summaries, a row each, in order.
+
+    Scenarios on the python engine, or with a component of the user's own, run one after the
+    other on this thread, after the native ones. No file is written.
+
+    Parameters
+    ----------
+    scenarios : Sequence of telesurg.scenario.Scenario, str or Mapping
+        The scenarios; a name or TOML-shaped data is made with :func:`make_scenario`.
+    jobs : int, optional
+        How many native runs step at once (default: every core this process may use).
+    progress : bool, default False
+        Show a progress bar over the runs on stderr.
+
+    Returns
+    -------
+    pyarrow.Table
+        Their summaries, one row each in the order given, as :func:`summaries_table` makes them.
+
+    Raises
+    ------
+    telesurg.config.ConfigError
+        A scenario is refused (before anything runs).
+    """
     from telesurg.batch import run_many as many
     from telesurg.runner import simulate
 
@@ -155,9 +260,32 @@ def sweep(spec: str | Path | Mapping[str, Any], out: str | Path | None = None, *
           progress: bool = False, max_runs: int | None = None):
     """Run a sweep spec (a file, a shipped name, or its TOML data as a dict); its results as a pyarrow Table.
 
-    Args:
-        out: the sweep's folder (resumable: finished runs are kept); default: a temporary one,
-            removed once the table is read.
+    Parameters
+    ----------
+    spec : str, pathlib.Path or Mapping
+        A sweep spec file, the name of a shipped one (scenarios/sweeps/NAME.toml:
+        :func:`telesurg.sweep.spec.shipped_specs`), or its TOML data as a dict (a ``base`` file then
+        relative to the working folder).
+    out : str or pathlib.Path, optional
+        The sweep's folder (resumable: finished runs are kept); default: a temporary one, removed
+        once the table is read.
+    jobs : int, optional
+        How many runs at once (default: every core this process may use).
+    progress : bool, default False
+        Show a progress bar over the runs on stderr.
+    max_runs : int, optional
+        Refuse a spec that expands to more runs than this (default 100,000).
+
+    Returns
+    -------
+    pyarrow.Table
+        A row per run, in the sweep's order: its key, seed and value on every axis, then its
+        summary's flattened columns (telesurg.sweep.table).
+
+    Raises
+    ------
+    telesurg.sweep.spec.SweepError
+        A bad spec, or a run's scenario refused (a ConfigError; before anything runs).
     """
     from telesurg.sweep.run import sweep_table
 

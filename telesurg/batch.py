@@ -26,6 +26,7 @@ from telesurg.scenario import Scenario
 
 
 def default_threads() -> int:
+    """How many threads a batch uses by default: the cores this process may run on (its CPU affinity)."""
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 
 
@@ -34,14 +35,28 @@ def run_many(scenarios: Sequence[Scenario], *, threads: int | None = None,
              on_done: Callable[[int, dict], None] | None = None) -> list[dict]:
     """Run every scenario on native threads; return their summary.json dicts, in order.
 
-    Args:
-        threads: how many run at once (default: every core this process may use).
-        out_dirs: per scenario, a directory for its run.mcap and summary.json (None: no log).
-        scene: also log the Foxglove 3D scene in the kept logs.
-        on_done: called from a worker thread with (index, summary) as each run ends.
+    Parameters
+    ----------
+    scenarios : Sequence of telesurg.scenario.Scenario
+        Validated scenarios, each on the native engine.
+    threads : int, optional
+        How many run at once (default: every core this process may use).
+    out_dirs : Sequence of str, pathlib.Path or None, optional
+        Per scenario, a directory for its run.mcap and summary.json (None: no log).
+    scene : bool, default False
+        Also log the Foxglove 3D scene in the kept logs.
+    on_done : callable, optional
+        Called from a worker thread with (index, summary) as each run ends.
 
-    Raises:
-        ValueError: a scenario is not on the native engine.
+    Returns
+    -------
+    list of dict
+        Each scenario's summary.json, in the order given.
+
+    Raises
+    ------
+    ValueError
+        A scenario is not on the native engine, or ``out_dirs`` has another length.
     """
     import threading
 

@@ -572,6 +572,12 @@ def _quiet_stdout() -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Parse ``argv`` (default: the process's arguments) and run the command; its exit status.
+
+    The module docstring's exit statuses: 0 done, 1 diverged or failed, 2 bad input (a bare
+    ``telesurg`` prints its help), 128 + a signal's number, 141 (BROKEN_PIPE_STATUS) when stdout's
+    reader went away. Argument errors exit 2 from the parser itself.
+    """
     parser = _parser()
     args = parser.parse_args(argv)
     if args.command is None:  # a bare `telesurg`: what it can do

@@ -13,6 +13,7 @@ PAPER_LAW = "adaptive"
 
 
 def law(s: Scenario) -> str:
+    """The control law in words: its name (the paper's with its leakage, a base coupling, a custom class)."""
     name = s.controller.law
     if is_import_path(name):
         return f"custom law {name} (imported)"
@@ -29,6 +30,7 @@ def law(s: Scenario) -> str:
 
 
 def network(s: Scenario) -> str:
+    """The channel in words: its base delays (ms), profile, jitter, loss, playout and preset, or a custom model."""
     c = s.channel
     if is_import_path(c.model):
         return f"custom channel {c.model} (imported)"
@@ -52,6 +54,7 @@ def network(s: Scenario) -> str:
 
 
 def tissue(s: Scenario) -> str:
+    """The tissue in words: its model and contact (attached, or unilateral with its surface and friction)."""
     t = s.tissue
     model = f"custom tissue {t.model} (imported)" if is_import_path(t.model) else t.model.replace("_", "-")
     if t.contact == "attached":
@@ -77,6 +80,7 @@ def beats(s: Scenario) -> bool:
 
 
 def motion(s: Scenario) -> str:
+    """The heart motion in words: the sinusoids, or the cardiac rates (Hz, bpm) and amplitudes (N, mm)."""
     t = s.tissue
     if t.motion == "cardiac" and not beats(s):
         return (f"respiration only (cardiac motion, no heartbeat): {t.respiration_rate:g} Hz "
@@ -91,6 +95,7 @@ def motion(s: Scenario) -> str:
 
 
 def operator(s: Scenario) -> str:
+    """The operator's intent in words: the sinusoid F* (N, rad/s, direction), the waypoints, or a custom model."""
     o = s.operator
     if is_import_path(o.model):
         return f"custom operator {o.model} (imported)"
@@ -104,6 +109,7 @@ def operator(s: Scenario) -> str:
 
 
 def engine(s: Scenario) -> str:
+    """The simulation in words: engine, integrator, timestep (ms) and duration (s)."""
     sim = s.simulation
     return f"{sim.engine} engine, {sim.integrator}, dt {sim.timestep * 1e3:g} ms, {sim.duration:g} s"
 
@@ -116,6 +122,7 @@ def arm_name(name: str) -> str:
 
 
 def arms(s: Scenario) -> str:
+    """The arms in words: planar2 on both sides, or each side's arm (and, task-space, the mapping's scale)."""
     if s.master.arm == s.slave.arm == "planar2":
         return "planar2 on both sides: the paper's 2-link planar arm"
     if s.task_space:
@@ -141,5 +148,6 @@ def short_tissue(s: Scenario) -> str:
 
 
 def short_law(s: Scenario) -> str:
+    """The law's name for the video overlay: a custom law by its class name."""
     name = s.controller.law
     return name.rpartition(":")[2] + " (custom)" if is_import_path(name) else name

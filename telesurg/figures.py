@@ -1,7 +1,7 @@
 """The paper's Figs. 4-9 and four of our own, drawn from a run's log with matplotlib.
 
 Ours: the tip paths, the tissue's force against its deformation (attached) or
-penetration (unilateral), the tissue force |F_e| against metrics.force_limit
+penetration (unilateral), the tissue force ``|F_e|`` against metrics.force_limit
 (with the penetration in unilateral contact), and the network's sample ages
 with the lost packets marked. Fig. 9 (parameter estimates) is drawn only for
 a law that logs theta_hat (the adaptive one).
@@ -174,6 +174,7 @@ def _joint_sides(log: StateLog, title: str, master: np.ndarray, slave: np.ndarra
 
 
 def describe_arm(scenario, side: str) -> str:
+    """A side's arm for a figure's title: its name, or an arm file's file name."""
     name = getattr(scenario, side).arm
     return Path(name).name if name.lower().endswith(".xml") else name
 
@@ -320,6 +321,7 @@ def unilateral(log: StateLog) -> bool:
 
 
 def hysteresis_title(log: StateLog) -> str:
+    """The hysteresis figure's title: force against penetration (unilateral) or deformation (attached)."""
     return ("Tissue force against penetration (unilateral contact)" if unilateral(log) else
             "Tissue force against deformation (attached tissue)")
 
@@ -346,7 +348,7 @@ def _hysteresis(log: StateLog, title: str):
 
 
 def force_magnitude(log: StateLog) -> np.ndarray:
-    """|F_e| per logged sample (N), the Euclidean norm of the 2-vector (MODELS.md 6)."""
+    """``|F_e|`` per logged sample (N), the Euclidean norm of the 2-vector (MODELS.md 6)."""
     return np.linalg.norm(log["tissue_force"], axis=1)
 
 
@@ -739,7 +741,7 @@ def draw_figures(log: StateLog, out_dir: str | Path, fmt: Format = "png") -> lis
 
 def draw_delay_sweep(curves: dict[float, tuple[np.ndarray, np.ndarray]], ultimate: dict[float, float],
                      path: str | Path) -> Path:
-    """Theorem 1: |X(t)| for each delay, log scale, with its measured ultimate bound dashed."""
+    """Theorem 1: ``|X(t)|`` for each delay, log scale, with its measured ultimate bound dashed."""
     with plt.rc_context(STYLE):
         fig, ax = plt.subplots(figsize=FIGURE_SIZE)
         try:

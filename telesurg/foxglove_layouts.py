@@ -42,16 +42,24 @@ TOPIC = "/telesurg/state"
 class RunShape:
     """What a layout is sized by.
 
-    Attributes:
-        joints: n of the master and of the slave.
-        dim: the task dimension of the tips (2: planar2's (x, y) in its plane; 3: an MJCF arm's x, y, z).
-        estimates: how many theta_hat entries each side logs (0: the law logs none).
-        bodies: moving bodies per side when the estimates are 10 per body (an MJCF arm's Slotine-Li
-            theta): the plot of estimates then shows each body's mass; 0 for planar2's 3 parameters.
-        camera: the 3D panel's (distance, target offset) in metres, framing both arms and the tissue.
-        units: each joint's unit ("rad" for a hinge, "m" for a slide), the slave's order; () is all rad.
-        task: a task-space law (MODELS.md 8): ``sync_error`` is the tip's error p* - p_s (x, y, z in m),
-            and the state has a ``task`` object (target, errors, rendered force, clutch).
+    Attributes
+    ----------
+    joints : tuple of int
+        n of the master and of the slave.
+    dim : int
+        The task dimension of the tips (2: planar2's (x, y) in its plane; 3: an MJCF arm's x, y, z).
+    estimates : tuple of int
+        How many theta_hat entries each side logs (0: the law logs none).
+    bodies : tuple of int
+        Moving bodies per side when the estimates are 10 per body (an MJCF arm's Slotine-Li theta):
+        the plot of estimates then shows each body's mass; 0 for planar2's 3 parameters.
+    camera : tuple
+        The 3D panel's (distance, target offset) in metres, framing both arms and the tissue.
+    units : tuple of str
+        Each joint's unit ("rad" for a hinge, "m" for a slide), the slave's order; () is all rad.
+    task : bool
+        A task-space law (MODELS.md 8): ``sync_error`` is the tip's error p* - p_s (x, y, z in m),
+        and the state has a ``task`` object (target, errors, rendered force, clutch).
     """
 
     joints: tuple[int, int] = (2, 2)
@@ -63,6 +71,7 @@ class RunShape:
     task: bool = False
 
     def unit(self, joint: int) -> str:
+        """The unit of joint ``joint`` (0-based): its entry of ``units``, "rad" beyond them."""
         return self.units[joint] if joint < len(self.units) else "rad"
 
     def units_label(self) -> str:
@@ -75,6 +84,7 @@ class RunShape:
 
     @property
     def planar(self) -> bool:
+        """Whether the tips move in planar2's plane (dim 2)."""
         return self.dim == 2
 
 
@@ -85,20 +95,24 @@ OTHER_CAMERA = (3.0, (-0.03, 0.0, 0.12))
 
 # -- panels ---------------------------------------------------------------------------------------
 def series(value: str, label: str, colour: str) -> dict:
+    """One line of a plot panel: the message path ``value``, its legend ``label`` and its ``colour`` (hex)."""
     return {"value": value, "enabled": True, "timestampMethod": "receiveTime", "label": label, "color": colour}
 
 
 def titled(title: str) -> dict:
+    """The panel title keys, Foxglove's and Lichtblick's, both ``title``."""
     return {"foxglovePanelTitle": title, "lichtblickPanelTitle": title}
 
 
 def plot(title: str, paths: list[dict], unit: str, legend: bool = True, **extra) -> dict:
+    """A plot panel's config: its title, lines (:func:`series`), y-axis ``unit`` and legend, synced in time."""
     return {**titled(title), "paths": paths, "showXAxisLabels": True, "showYAxisLabels": True,
             "showLegend": legend, "legendDisplay": "left", "showPlotValuesInLegend": False, "isSynced": True,
             "xAxisVal": "timestamp", "yAxisLabel": unit, "sidebarDimension": 125, **extra}
 
 
 def scene(camera: tuple[float, tuple[float, float, float]]) -> dict:
+    """The 3D panel's config: the camera ``camera`` (distance, target offset; m) and the force arrows' key."""
     distance, offset = camera
     return {**titled("3D: arrows = force on each tip, F_h (green) on the master, -F_e (blue) on the slave, "
                      "1 cm/N"),
@@ -115,6 +129,7 @@ EVENTS = {**titled("Events (/telesurg/events)"), "topicToRender": "/telesurg/eve
 
 
 def split(direction: str, first, second, percentage: float) -> dict:
+    """A layout tree node: ``first`` and ``second`` in a "row" or a "column", ``percentage`` to the first."""
     return {"direction": direction, "splitPercentage": percentage, "first": first, "second": second}
 
 
@@ -133,10 +148,12 @@ def tiled(ids: list[str], columns: int = 2):
 
 
 def axis_names(dim: int) -> tuple[str, ...]:
+    """The tip's axis names: ("x", "y") in planar2's plane, ("x", "y", "z") in space."""
     return ("x", "y") if dim == 2 else ("x", "y", "z")
 
 
 def sync_error(shape: RunShape, title: str) -> dict:
+    """Fig. 5's panel: the sync error per joint (in each joint's unit), or a task-space run's tip error."""
     if shape.task:  # the tip's error p* - p_s, per world axis
         return tip_error()
     n = shape.joints[1]
@@ -147,6 +164,7 @@ def sync_error(shape: RunShape, title: str) -> dict:
 
 
 def forces(shape: RunShape) -> dict:
+    """Fig. 8's panel: F_h and F_e per axis of the tips (N)."""
     names = axis_names(shape.dim)
     return plot("Fig. 8: forces F_h (green) and F_e (blue) (N)",
                 [series(f"{TOPIC}.operator_force[{i}]", f"F_h {a}", F_H_SHADES[i]) for i, a in enumerate(names)]
@@ -186,17 +204,20 @@ AXIS_COLOURS = ("#e53935", "#43a047", "#1e88e5")  # x, y, z where each axis is o
 
 
 def tip_error() -> dict:
+    """The task layout's tip tracking error p* - p_s per world axis (m)."""
     return plot("Tip tracking error p* - p_s, per axis (m)",
                 [series(f"{TOPIC}.sync_error[{i}]", f"e {a}", AXIS_COLOURS[i]) for i, a in enumerate("xyz")], "m")
 
 
 def tissue_force() -> dict:
+    """The tissue force's magnitude against metrics.force_limit (N), from /telesurg/tissue."""
     return plot("Tissue force |F_e| against metrics.force_limit (red) (N)",
                 [series("/telesurg/tissue.force", "|F_e|", "#2878eb"),
                  series("/telesurg/tissue.force_limit", "limit", "#e53935")], "N")
 
 
 def ages(title: str) -> dict:
+    """The network's sample ages, forward and backward (s), titled ``title``."""
     return plot(title, [series(f"{TOPIC}.forward_age", "forward", MASTER),
                         series(f"{TOPIC}.backward_age", "backward", SLAVE)], "s")
 

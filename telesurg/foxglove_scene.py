@@ -2,7 +2,7 @@
 
 Channels, protobuf with the schemas foxglove-sdk's typed channels write, on the
 :class:`~telesurg.mcaplog.StateLogWriter`'s context (so the MCAP file and a
-live WebSocket server on that context carry the same messages):
+live WebSocket server on that context carry the same messages)::
 
     /telesurg/transforms  foxglove.FrameTransforms  every body, parent -> child, at scene_rate
     /telesurg/model       foxglove.SceneUpdate      the compiled model's geoms, tip markers and the
@@ -12,7 +12,7 @@ live WebSocket server on that context carry the same messages):
     /telesurg/events      foxglove.Log              run start and end, contact made or lost, divergence
 
 and two small derived signals a Plot panel cannot compute from /telesurg/state,
-JSON at scene_rate (the network and tissue layouts in docs/ plot them):
+JSON at scene_rate (the network and tissue layouts in docs/ plot them)::
 
     /telesurg/network     telesurg.Network          per direction, packets sent and lost so far (a loss
                                                     is a NaN draw of the channel's plan, decided by the
@@ -232,6 +232,7 @@ class FoxgloveScene:
         self.messages += 1
 
     def close(self) -> None:
+        """Close the scene's channels (transforms, model, scene, events, tissue, network)."""
         for channel in (self._transforms, self._model_channel, self._scene, self._events, self._tissue,
                         self._network):
             if channel is not None:
@@ -367,6 +368,7 @@ def geom_primitives(model: mujoco.MjModel, g: int) -> list[tuple[str, object]]:
 
 
 def geom_colour(model: mujoco.MjModel, g: int) -> tuple[float, float, float, float]:
+    """A geom's RGBA: its own, or its material's when the geom keeps MuJoCo's default colour."""
     rgba = tuple(model.geom_rgba[g].tolist())
     material = int(model.geom_matid[g])
     if material >= 0 and np.allclose(rgba, DEFAULT_GEOM_RGBA):
@@ -381,14 +383,17 @@ def geom_radius(model: mujoco.MjModel, name: str) -> float:
 
 
 def body_name(model: mujoco.MjModel, body: int) -> str:
+    """A body's frame name: its MuJoCo name, ``world`` for body 0, else ``body<id>``."""
     return model.body(body).name or (WORLD_FRAME if body == 0 else f"body{body}")
 
 
 def timestamp(nanoseconds: int) -> Timestamp:
+    """A Foxglove Timestamp of ``nanoseconds`` (sim time, ns)."""
     return Timestamp(nanoseconds // 1_000_000_000, nanoseconds % 1_000_000_000)
 
 
 def vector(v) -> Vector3:
+    """A Foxglove Vector3 of the first three entries of ``v``."""
     return Vector3(x=v[0], y=v[1], z=v[2])
 
 
@@ -396,10 +401,12 @@ _IDENTITY = Quaternion(x=0.0, y=0.0, z=0.0, w=1.0)
 
 
 def pose(position) -> Pose:
+    """A Foxglove Pose at ``position`` (m), unrotated."""
     return Pose(position=vector(position), orientation=_IDENTITY)
 
 
 def color(rgba) -> Color:
+    """A Foxglove Color of ``rgba`` (four floats in [0, 1])."""
     return Color(r=rgba[0], g=rgba[1], b=rgba[2], a=rgba[3])
 
 
@@ -453,6 +460,7 @@ def force_to_world(force) -> tuple[float, float, float]:
 
 
 def force_length(force) -> float:
+    """The Euclidean norm of a force (N), any number of components."""
     return math.hypot(*force)
 
 
@@ -474,6 +482,7 @@ def arrow_quaternion(direction) -> tuple[float, float, float, float]:
 
 
 def quaternion_multiply(a, b) -> tuple[float, float, float, float]:
+    """The Hamilton product a b of quaternions (w, x, y, z, MuJoCo's order)."""
     aw, ax, ay, az = a
     bw, bx, by, bz = b
     return (aw * bw - ax * bx - ay * by - az * bz,
@@ -483,6 +492,7 @@ def quaternion_multiply(a, b) -> tuple[float, float, float, float]:
 
 
 def conjugate(q) -> tuple[float, float, float, float]:
+    """The conjugate of the quaternion q (w, x, y, z): its inverse when q is a unit quaternion."""
     return (q[0], -q[1], -q[2], -q[3])
 
 

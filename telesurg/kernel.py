@@ -27,7 +27,7 @@ Rules for a kernel (what numba's nopython mode and list indexing both accept):
 A model module (one file per model, one folder per family) supplies its
 kernels, a frozen config dataclass, and a ``pack`` function that turns the
 config into its parameter list and initial state list. The family's
-``__init__`` registers it by name; see README "Writing a native model".
+``__init__`` registers it by name; see docs/tutorials/own-law.md.
 """
 
 from __future__ import annotations
@@ -67,7 +67,25 @@ from a native kernel. Natively a division by zero gives inf or nan instead of ra
 def discover(package: str, path, required: tuple[str, ...], infrastructure: tuple[str, ...] = ()) -> dict:
     """A family's registry: every module of ``package`` (its folder ``path``) defining ``NAME``, ``CODE``
     and the ``required`` names, by NAME (sorted by CODE); ``infrastructure`` names the family's own
-    modules that are not models. A new model is one file in its family's folder."""
+    modules that are not models. A new model is one file in its family's folder.
+
+    Parameters
+    ----------
+    package : str
+        The family's package, dotted (``"telesurg.tissue"``).
+    path : list of str
+        Its folder, as its ``__path__``.
+    required : tuple of str
+        The names a model module must define besides ``NAME`` and ``CODE`` (``"pack"``,
+        ``"force"``, ...); a module lacking one is not a model.
+    infrastructure : tuple of str, optional
+        The family's own modules that are not models (skipped, as are modules starting with ``_``).
+
+    Returns
+    -------
+    dict of str to module
+        Each model's NAME and its module, in the order of their CODEs.
+    """
     import importlib
     import pkgutil
 
@@ -89,6 +107,27 @@ def dispatch(name: str, registry: dict, function: str, arguments: str, fallback:
 
     Written out as an if-chain on each model's CODE and compiled like any kernel: numba inlines the
     branches into the native callback, and the python engine runs the same function.
+
+    Parameters
+    ----------
+    name : str
+        The generated function's name.
+    registry : dict of str to module
+        The family's models (:func:`discover`), each with an integer ``CODE``.
+    function : str
+        The kernel each model module defines and the dispatch calls (``"force"``).
+    arguments : str
+        Its parameter list as source, after ``code`` (``"P, p, S, s, delta, rate, a"``).
+    fallback : str
+        Source of the body run for an unknown code (indented under the if-chain); it may use
+        ``NAN`` and ``constants``.
+    constants : dict, optional
+        Further names the fallback may use.
+
+    Returns
+    -------
+    function
+        The generated dispatch, decorated with :func:`kernel`.
     """
     lines = [f"def {name}(code, {arguments}):"]
     namespace: dict = {"NAN": float("nan"), **(constants or {})}

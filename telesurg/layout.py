@@ -142,15 +142,18 @@ class RowLayout:
 
     @property
     def width(self) -> int:
+        """The row's length in doubles: every field, then the scene's qpos."""
         return self.offsets["qpos"] + self.nq
 
     def side(self, i: int) -> SideRow:
+        """Where side ``i``'s fields sit (0 master, 1 slave): their offsets, -1 for no tip quaternion."""
         name = ("master", "slave")[i]
         o = self.offsets
         return SideRow(o[f"{name}.q"], o[f"{name}.dq"], o[f"{name}.tau"], o[f"{name}.theta_hat"],
                        o[f"{name}.tip"], o.get(f"{name}.tip_quaternion", -1))
 
     def field(self, name: str) -> slice:
+        """The slice of the row holding the field ``name`` ("master.q", "tissue_force", ...)."""
         at = self.offsets[name]
         return slice(at, at + self.widths[name])
 

@@ -26,12 +26,27 @@ def scenarios_dir() -> Path:
 
 @dataclass(frozen=True)
 class Named:
+    """A shipped scenario: its name, its file, and what its header comments say.
+
+    Parameters
+    ----------
+    name : str
+        Its name (the file's stem).
+    path : pathlib.Path
+        Its TOML file.
+    what : str
+        The file's first comment line: what the scenario is.
+    source : str
+        Its "# Source:" line: where its numbers come from.
+    """
+
     name: str
     path: Path
     what: str  # the file's first comment line
     source: str  # its "# Source:" line
 
     def line(self, width: int = 0) -> str:
+        """The scenario as ``telesurg scenarios`` lists it: name (padded to ``width``), what, source."""
         return f"{self.name:<{width}}  {self.what} (source: {self.source})"
 
 
@@ -57,6 +72,7 @@ def named_scenarios() -> list[Named]:
 
 
 def names() -> list[str]:
+    """The shipped scenarios' names, sorted."""
     return [n.name for n in named_scenarios()]
 
 
@@ -68,7 +84,23 @@ def looks_like_a_name(text: str) -> bool:
 def resolve(name_or_path: str) -> Path:
     """The scenario file a command line argument means: an existing file as given, else the named
     scenario; ConfigError (exit 2) listing the names for an unknown name. Other paths are returned
-    as they are, for the loader to refuse in its own words."""
+    as they are, for the loader to refuse in its own words.
+
+    Parameters
+    ----------
+    name_or_path : str
+        A scenario file, or the name of a shipped scenario (``telesurg scenarios`` lists them).
+
+    Returns
+    -------
+    pathlib.Path
+        The file: the path itself when it exists or is not a bare name, else the named scenario's.
+
+    Raises
+    ------
+    telesurg.config.ConfigError
+        A bare name that is neither a file nor a named scenario; the message lists the names.
+    """
     p = Path(name_or_path)
     if p.exists() or not looks_like_a_name(name_or_path):
         return p

@@ -30,6 +30,12 @@ from telesurg.scenario import Scenario, scenario_from_dict, with_overrides
 
 @dataclass
 class TopicSummary:
+    """One channel of a log, as :func:`inspect_log` counted it.
+
+    Its topic, schema name and message encoding, the messages read, and the first and last log
+    times (ns of sim time; None before a message).
+    """
+
     topic: str
     schema: str
     encoding: str
@@ -56,6 +62,7 @@ class LogReport:
 
     @property
     def messages(self) -> int:
+        """The messages read, every topic."""
         return sum(t.messages for t in self.topics.values())
 
     @property
@@ -64,6 +71,7 @@ class LogReport:
         return "corrupt" if self.corrupt else "complete" if self.complete else "unfinished"
 
     def time_range(self) -> tuple[float, float] | None:
+        """The first and last log times over every topic (s of sim time), or None with no message."""
         stamps = [s for t in self.topics.values() for s in (t.first_time, t.last_time) if s is not None]
         return (min(stamps) / 1e9, max(stamps) / 1e9) if stamps else None
 

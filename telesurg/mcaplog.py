@@ -195,7 +195,7 @@ class StateLogWriter:
         self._encode = encoder.state
         self._encode_pose = PoseEncoder(encoder.row).pose
         self.context = context or foxglove.Context()
-        # LZ4 costs a third of zstd's time per message, for files ~1.6x larger (README "run.mcap");
+        # LZ4 costs a third of zstd's time per message, for files ~1.6x larger (docs/guide/outputs.md);
         # single-threaded compression keeps the second core free for the next run.
         options = MCAPWriteOptions(compression=MCAPCompression.Lz4, compression_threads=0)
         self._writer = foxglove.open_mcap(self.path, allow_overwrite=True, context=self.context,
@@ -242,10 +242,12 @@ class StateLogWriter:
         self._flushed_at = time.perf_counter()
 
     def flush_if_due(self) -> None:
+        """:meth:`flush` if FLUSH_INTERVAL (0.5 s of wall time) has passed since the last flush."""
         if time.perf_counter() - self._flushed_at >= FLUSH_INTERVAL:
             self.flush()
 
     def close(self) -> None:
+        """Close the channels and finish the file (its summary section and footer); idempotent."""
         if not self._closed:
             self._closed = True
             self._state.close()
@@ -272,6 +274,20 @@ class StateLog:
         return self.fields[key]
 
     def scenario(self) -> Scenario:
+        """The scenario the run was made with, rebuilt from the log's "scenario" metadata (its JSON).
+
+        Returns
+        -------
+        telesurg.scenario.Scenario
+            The scenario, validated again by this version.
+
+        Raises
+        ------
+        telesurg.config.ConfigError
+            This version refuses it (or cannot import a component it names).
+        KeyError
+            The log has no scenario metadata.
+        """
         from telesurg.scenario import scenario_from_dict
 
         return scenario_from_dict(json.loads(self.metadata["scenario"]["json"]))

@@ -1,11 +1,11 @@
 """Measures of a run, as pure functions of logged arrays.
 
-Definitions (used in summary.json and the README):
+Definitions (used in summary.json and docs/guide/outputs.md):
 
 - sync error e(t) = q_master(t - T_f) - q_slave(t), per joint (rad);
 - RMS sync error: per joint, sqrt(mean(e^2)) over all logged samples;
 - settling time: the earliest logged time t_s such that
-  max_j |e_j(t)| <= fraction * max_j |e_j(0)| for every logged t >= t_s
+  ``max_j |e_j(t)| <= fraction * max_j |e_j(0)|`` for every logged t >= t_s
   (fraction = 0.01 unless stated); null when the error never settles.
 """
 
@@ -26,7 +26,7 @@ def rms(values: ArrayLike) -> np.ndarray:
 
 
 def settling_time(t: ArrayLike, error: ArrayLike, fraction: float = SETTLING_FRACTION) -> float | None:
-    """Earliest t_s after which max_j |e_j| stays <= fraction * max_j |e_j(t_0)|."""
+    """Earliest t_s after which ``max_j |e_j|`` stays ``<= fraction * max_j |e_j(t_0)|``."""
     e = np.atleast_2d(np.asarray(error, dtype=float).T).T
     return settling_time_to(t, e, fraction * float(np.max(np.abs(e[0]))))
 
@@ -52,7 +52,7 @@ def delayed(t: ArrayLike, values: ArrayLike, delay: float) -> np.ndarray:
 
 
 def settling_time_to(t: ArrayLike, error: ArrayLike, threshold: float) -> float | None:
-    """Earliest t_s after which max_j |e_j(t)| <= threshold at every sample; None if never."""
+    """Earliest t_s after which ``max_j |e_j(t)| <= threshold`` at every sample; None if never."""
     t = np.asarray(t, dtype=float)
     size = np.max(np.abs(np.atleast_2d(np.asarray(error, dtype=float).T).T), axis=1)
     outside = np.nonzero(size > threshold)[0]
@@ -63,7 +63,7 @@ def settling_time_to(t: ArrayLike, error: ArrayLike, threshold: float) -> float 
 
 
 def parameter_settling_time(t: ArrayLike, theta: ArrayLike, rate: float = 0.01) -> float | None:
-    """Earliest t_s after which |theta'(t)| <= rate |theta(t)| (per second) at every sample.
+    """Earliest t_s after which ``|theta'(t)| <= rate |theta(t)|`` (per second) at every sample.
 
     theta' is the finite difference over one sample period.
     """
@@ -79,7 +79,7 @@ def parameter_settling_time(t: ArrayLike, theta: ArrayLike, rate: float = 0.01) 
 
 
 def state_norm(q_m, q_s, dq_m, dq_s, e_m, e_s) -> np.ndarray:
-    """|X(t)| for X = [q_m, q_s, q_m', q_s', e_m, e_s] (rad and rad/s mixed, as in eq. 15)."""
+    """``|X(t)|`` for X = [q_m, q_s, q_m', q_s', e_m, e_s] (rad and rad/s mixed, as in eq. 15)."""
     x = np.concatenate([np.asarray(a, dtype=float) for a in (q_m, q_s, dq_m, dq_s, e_m, e_s)], axis=1)
     return np.linalg.norm(x, axis=1)
 
@@ -111,27 +111,37 @@ ARRAYS = 23  # then SUMSQ_E (n), E0 (n), E_LAST (n), THETA_M, THETA_S
 
 
 def sumsq_e(n: int) -> int:
+    """The offset (from the accumulators' start) of the sync error's per-joint sums of squares (n, rad^2)."""
     return ARRAYS
 
 
 def e0(n: int) -> int:
+    """The offset of the sync error's initial value e(0) (n joints, rad)."""
     return ARRAYS + n
 
 
 def e_last(n: int) -> int:
+    """The offset of the sync error's last logged value (n joints, rad)."""
     return ARRAYS + 2 * n
 
 
 def theta_m(n: int) -> int:
+    """The offset of the master's last logged theta_hat (after the 3 n sync-error entries)."""
     return ARRAYS + 3 * n
 
 
 def theta_s(n: int, count_m: int) -> int:
+    """The offset of the slave's last logged theta_hat (after the master's ``count_m``)."""
     return ARRAYS + 3 * n + count_m
 
 
 def initial_accumulators(force_limit: float, joints: int = 2, theta_master: int = 3,
                          theta_slave: int = 3) -> list[float]:
+    """The accumulators at t = 0: zeros, with the force limit (N), n and each side's theta_hat count set.
+
+    ``joints`` is n (the sync error's entries: 3 for a task-space law's tip error), ``theta_master``
+    and ``theta_slave`` the parameters each side logs (MODELS.md section 6).
+    """
     m = [0.0] * (ARRAYS + 3 * joints + theta_master + theta_slave)
     m[FORCE_LIMIT] = force_limit
     m[JOINTS] = float(joints)
@@ -142,7 +152,7 @@ def initial_accumulators(force_limit: float, joints: int = 2, theta_master: int 
 
 @kernel
 def norm(Q, f, dim):
-    """|Q[f:f+dim]|, summed from the first component (two components: exactly sqrt(x x + y y))."""
+    """``|Q[f:f+dim]|``, summed from the first component (two components: exactly sqrt(x x + y y))."""
     total = Q[f] * Q[f]
     for i in range(1, dim):
         total += Q[f + i] * Q[f + i]

@@ -39,6 +39,7 @@ __all__ = ["ArmIds", "Plant", "build_plant", "initial_data", "models_dir", "plan
 
 
 def scene_path() -> Path:
+    """The shipped scene, models/scene.xml: the world, the tissue and the arms' mount frames."""
     return models_dir() / "scene.xml"
 
 
@@ -60,14 +61,17 @@ class ArmIds:
 
     @property
     def planar(self) -> bool:
+        """Whether the arm is planar2."""
         return self.binding.planar
 
     @property
     def n(self) -> int:
+        """The arm's joints."""
         return self.structure.n
 
     @property
     def dim(self) -> int:
+        """The tip's task dimension: 2 (planar2's plane) or 3."""
         return self.binding.dim
 
 
@@ -84,6 +88,7 @@ class Plant:
     tissue_ctrl: int
 
     def arm(self, side: str) -> ArmIds:
+        """The ids of ``side``'s arm ("master" or "slave")."""
         return self.master if side == "master" else self.slave
 
     def mjcf(self) -> str:
@@ -246,8 +251,20 @@ def start_tip(binding: ArmBinding, mount) -> np.ndarray:
 def build_plant(scenario: Scenario, scene: Path | None = None, nuserdata: int = 0) -> Plant:
     """Load the scene, attach the scenario's arms, apply the scenario, compile, and resolve ids.
 
-    Args:
-        nuserdata: size of MjData.userdata (the native engine keeps a run there).
+    Parameters
+    ----------
+    scenario : telesurg.scenario.Scenario
+        The validated scenario.
+    scene : pathlib.Path, optional
+        A scene file whose frames ``master/mount`` and ``slave/mount`` place the arms (default: the
+        shipped models/scene.xml with the scenario's arms attached, MJCF arms side by side).
+    nuserdata : int, default 0
+        Size of MjData.userdata, doubles (the native engine keeps a run there).
+
+    Returns
+    -------
+    Plant
+        The compiled scene and the ids the engines touch.
     """
     bindings = {side: bind(scenario, side) for side in SIDES}
     if scene is not None:
@@ -369,6 +386,7 @@ def warning_count(data: mujoco.MjData) -> int:
 
 
 def warning_names(data: mujoco.MjData) -> list[str]:
+    """The names of the MuJoCo warnings raised on ``data`` (mjtWarning's, e.g. "mjWARN_BADQACC")."""
     names = [n for n in mujoco.mjtWarning.__members__ if n != "mjNWARNING"]
     counts = data.warning.number
     return [n for i, n in enumerate(names) if counts[i] > 0]

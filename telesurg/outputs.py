@@ -119,6 +119,7 @@ def check_output_file(path: str | Path, option: str = "--out", suffixes: Iterabl
 
 
 def partial_path(path: str | Path) -> Path:
+    """Where ``path`` is written before it is complete: the same folder, its name plus ``.partial``."""
     p = Path(path)
     return p.with_name(p.name + PARTIAL_SUFFIX)
 
@@ -141,12 +142,14 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
 
 
 def write_text_atomic(path: str | Path, text: str) -> Path:
+    """Write ``text`` (UTF-8) to ``path`` atomically (:func:`atomic_path`); return the path."""
     with atomic_path(path) as partial:
         partial.write_text(text, encoding="utf-8")
     return Path(path)
 
 
 def write_bytes_atomic(path: str | Path, data: bytes) -> Path:
+    """Write ``data`` to ``path`` atomically (:func:`atomic_path`); return the path."""
     with atomic_path(path) as partial:
         partial.write_bytes(data)
     return Path(path)
@@ -219,6 +222,7 @@ def exit_status(exc: BaseException) -> int:
 
 
 def signal_name(exc: BaseException) -> str:
+    """The name of the signal that stopped a command ("SIGINT" for a plain KeyboardInterrupt)."""
     return getattr(exc, "signal_name", "SIGINT")
 
 
@@ -282,7 +286,7 @@ def one_line(message: str, limit: int = MESSAGE_LIMIT) -> str:
 
 def fail(message: str, status: int) -> int:
     """Say what went wrong in one line on stderr (long values cut) and return the exit status: what every
-    command does with bad input or a failure (README "Running")."""
+    command does with bad input or a failure (docs/guide/running.md)."""
     import sys
 
     print(f"telesurg: {one_line(message)}", file=sys.stderr)

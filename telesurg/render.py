@@ -13,7 +13,7 @@ beating and dented under the slave tip (the ``tissue`` height field, written
 every frame); the external force on each tip as an arrow (F_h on the master,
 -F_e on the slave, FORCE_SCALE m per N, coloured as telesurg.force_arrows says,
 like the Foxglove scene); an overlay with sim time, delays and
-|sync_error|.
+``|sync_error|``.
 
 A task-space run (MODELS.md 8: the master console and the instrument are
 different machines, coupled at their tips) is shown from two cameras unless
@@ -110,6 +110,12 @@ class RenderSettingsError(ValueError):
 
 @dataclass(frozen=True)
 class VideoSettings:
+    """A video's options; :meth:`check` refuses values out of range.
+
+    ``fps`` (frames per second), ``width`` and ``height`` (pixels, even), ``camera`` (an MJCF
+    camera's name, "free", or None for DEFAULT_CAMERA) and ``speed`` (sim seconds per video second).
+    """
+
     fps: float = 30.0  # video frames per second
     width: int = 1280  # pixels
     height: int = 720
@@ -130,6 +136,8 @@ class VideoSettings:
 
 @dataclass(frozen=True)
 class RenderResult:
+    """A rendered video: its file, its frames, the wall time it took (s) and the MUJOCO_GL backend used."""
+
     path: Path
     frames: int
     wall_seconds: float
@@ -137,6 +145,7 @@ class RenderResult:
 
     @property
     def frames_per_second(self) -> float:
+        """Frames rendered per wall second (inf when no wall time passed)."""
         return self.frames / self.wall_seconds if self.wall_seconds > 0 else math.inf
 
 
@@ -244,6 +253,7 @@ class Replay:
                 resample(states.t, states["task.clutch"], times)[:, 0])
 
     def overlay(self, i: int) -> tuple[str, str]:
+        """Frame i's overlay: the left (labels) and right (values) columns, as :func:`overlay_text` makes them."""
         depth = [("penetration", f"{self.depth[i] * 1e3:.2f} mm")] if self.depth is not None else []
         if self.task:
             return overlay_text(float(self.times[i]), self.delays, float(self.sync[i]) * 1e3, self.speed,
@@ -253,12 +263,14 @@ class Replay:
                             self.rows + depth, self.sync_unit)
 
     def scene(self, model: mujoco.MjModel, width: int, height: int, camera: str | None) -> OffscreenScene:
+        """The offscreen scene the frames are drawn in (a task-space run's two views when no camera is named)."""
         views = TaskViews.of(model, self.home_qpos, width, height, self.arm_names) \
             if self.task and camera is None else None
         return OffscreenScene(model, width, height, camera, attached=self.attached, rest_height=self.rest_height,
                               views=views)
 
     def frame(self, scene: OffscreenScene, i: int) -> np.ndarray:
+        """Frame i drawn in ``scene``: (height, width, 3) uint8, overwritten by the next frame."""
         return scene.frame(self.qpos[i], self.forces_master[i], self.forces_slave[i], self.overlay(i),
                            beat=None if self.beats is None else float(self.beats[i]),
                            pulse=None if self.pulses is None else float(self.pulses[i]))
@@ -319,7 +331,7 @@ def overlay_text(t: float, delays: tuple[float, float], sync_norm: float, speed:
     """Left and right columns of the top-left overlay; ``extra`` (label, value) rows go below
     (the video's: the control law, the tissue, and the penetration in unilateral contact).
     ``sync_unit``: "rad", or "rad, m" for an arm with a slide joint (the norm then mixes both);
-    a task-space run's is its tip error, "|tip error|" in "mm"."""
+    a task-space run's is its tip error, ``"|tip error|"`` in "mm"."""
     rate = "" if speed == 1.0 else f"   ({speed:g}x)"
     labels = ["sim time", "delay T_f / T_b", sync_label, *(label for label, _ in extra)]
     values = [f"{t:6.2f} s{rate}", f"{delays[0] * 1e3:g} / {delays[1] * 1e3:g} ms",
@@ -328,7 +340,7 @@ def overlay_text(t: float, delays: tuple[float, float], sync_norm: float, speed:
 
 
 def task_overlay_rows(orientation: np.ndarray, feedback: np.ndarray, clutch: np.ndarray) -> list[list]:
-    """A task-space run's overlay rows per frame: the orientation error (rad, shown in deg), |F_m| the
+    """A task-space run's overlay rows per frame: the orientation error (rad, shown in deg), ``|F_m|`` the
     master renders (N) and the clutch (pressed where > 0.5)."""
     return [[("orientation error", f"{math.degrees(float(o)):.2f} deg"), ("|F_m| rendered", f"{float(f):.2f} N"),
              ("clutch", "pressed" if c > 0.5 else "released")] for o, f, c in zip(orientation, feedback, clutch)]
@@ -597,13 +609,14 @@ class OffscreenScene:
 
     def view_camera(self) -> mujoco.MjvGLCamera:
         """The camera the last frame's main view was seen from: mjr_render's mono view, the mean of the
-        two eyes. (scene.camera[0] alone is the left eye, model.vis.global_.ipd / 2 to the side.)
+        two eyes. (scene.camera[0] alone is the left eye, ``model.vis.global_.ipd / 2`` to the side.)
         """
         if self.views is not None and self._main_camera is not None:
             return self._main_camera
         return mujoco.mjv_averageCamera(self.scene.camera[0], self.scene.camera[1])
 
     def close(self) -> None:
+        """Free the scene's MuJoCo render context and its GL context."""
         self.context.free()
         self._gl.free()
 
@@ -747,6 +760,7 @@ class TaskViews:
     @classmethod
     def of(cls, model: mujoco.MjModel, qpos: np.ndarray, width: int, height: int,
            arms: tuple[str, str] = ("", "")) -> TaskViews:
+        """The two views for ``model`` at ``qpos`` (the run's start) in a frame of ``width`` x ``height`` pixels."""
         data = mujoco.MjData(model)
         data.qpos[:] = qpos
         mujoco.mj_kinematics(model, data)
@@ -782,6 +796,7 @@ class TaskViews:
 
 
 def free_camera(lookat, distance: float, azimuth: float, elevation: float) -> mujoco.MjvCamera:
+    """A MuJoCo free camera looking at ``lookat`` (m) from ``distance`` (m), at ``azimuth`` and ``elevation`` (deg)."""
     camera = mujoco.MjvCamera()
     camera.type = mujoco.mjtCamera.mjCAMERA_FREE
     camera.lookat[:] = lookat

@@ -2,18 +2,18 @@
 
 Measures (defined once here, quoted in report.md):
 
-- TRACKING: the settling time of max_j |e_j(t)|, e = q_m(t - T_f) - q_s(t),
-  to 5% of max_j |e_j(0)|: the earliest logged t after which it stays below.
-- CONVERGENCE: max over the final 5 s of max_j |e_j| divided by max_j |e_j(0)|;
+- TRACKING: the settling time of ``max_j |e_j(t)|``, e = q_m(t - T_f) - q_s(t),
+  to 5% of ``max_j |e_j(0)|``: the earliest logged t after which it stays below.
+- CONVERGENCE: max over the final 5 s of ``max_j |e_j|`` divided by ``max_j |e_j(0)|``;
   "converges towards zero" when below 1%.
 - VELOCITY TRACKING: the settling time of the velocity error
   q_m'(t - T_f) - q_s'(t) to 5% of its peak (both arms start at rest).
-- TRANSPARENCY: over the final 5 s, mean |f_h1 - f_c1| divided by
-  mean (|f_h1| + |f_c1|) / 2; "converge to each other" when below 10%.
-- PARAMETER SETTLING: the earliest t after which |theta_hat'| <= 1% of
-  |theta_hat| per second at every logged sample, for each side; "about 2 s"
+- TRANSPARENCY: over the final 5 s, mean ``|f_h1 - f_c1|`` divided by
+  mean ``(|f_h1| + |f_c1|) / 2``; "converge to each other" when below 10%.
+- PARAMETER SETTLING: the earliest t after which ``|theta_hat'|`` <= 1% of
+  ``|theta_hat|`` per second at every logged sample, for each side; "about 2 s"
   when within [1, 3] s.
-- STATE NORM: |X(t)|, X = [q_m, q_s, q_m', q_s', e_m, e_s] with
+- STATE NORM: ``|X(t)|``, X = [q_m, q_s, q_m', q_s', e_m, e_s] with
   e_m = q_s(t - T_b) - q_m(t), e_s = q_m(t - T_f) - q_s(t) (NOTES.md, eq. 11);
   the peak is its max over the run, the ultimate sup its max over the final 5 s.
 
@@ -106,6 +106,13 @@ MIN_CLAIM_DURATION = CLAIM_HORIZON + ULTIMATE_WINDOW
 
 @dataclass(frozen=True)
 class Claim:
+    """One claim of the paper's Section 6 and what a run says about it.
+
+    ``claim`` the paper's words, ``measured`` the run's number, ``definition`` how it is measured
+    (the module docstring's measures), ``agrees`` the verdict (None: the run cannot speak to it)
+    and ``note`` why, when it needs saying.
+    """
+
     claim: str
     measured: str
     definition: str
@@ -114,6 +121,7 @@ class Claim:
 
     @property
     def verdict(self) -> str:
+        """The verdict in report.md: "agrees", "differs" or "n/a"."""
         return "n/a" if self.agrees is None else "agrees" if self.agrees else "differs"
 
 
@@ -171,7 +179,7 @@ def _fmt(value: float | None, unit: str = "s") -> str:
 
 
 def state_norm_of(log: StateLog) -> np.ndarray:
-    """|X(t)| of a run (see module doc)."""
+    """``|X(t)|`` of a run (see module doc)."""
     ch = log.scenario().channel
     qm, qs = log["master.q"], log["slave.q"]
     e_m = delayed(log.t, qs, ch.backward_delay) - qm
@@ -282,6 +290,11 @@ def _run_claims(log: StateLog) -> list[Claim]:
 
 @dataclass(frozen=True)
 class SweepPoint:
+    """One run of the Theorem 1 delay sweep: its delay, its status, its state norm's peak and ultimate sup.
+
+    The delay is in s, both ways; the ultimate sup is the norm's max over the final ULTIMATE_WINDOW s.
+    """
+
     delay: float
     status: str
     peak: float
@@ -289,6 +302,10 @@ class SweepPoint:
 
 
 def theorem1_claim(points: list[SweepPoint]) -> Claim:
+    """Theorem 1's claim (NOTES.md, Claims of Section 6): trajectories ultimately bounded for any delay.
+
+    It agrees when every point of the delay sweep finished and ended below its peak state norm.
+    """
     ok = all(p.status == "ok" and math.isfinite(p.ultimate) and p.ultimate < p.peak for p in points)
     measured = "; ".join(f"T = {p.delay:g} s: {p.ultimate:.3g}" for p in points)
     return Claim(
@@ -301,6 +318,11 @@ def theorem1_claim(points: list[SweepPoint]) -> Claim:
 
 
 def theorem2_claim(bound: UltimateBound, measured_ultimate: float, measured_peak: float) -> Claim:
+    """Theorem 2's claim (no delay, NOTES.md, Claims of Section 6): the ISS ultimate bound against the run.
+
+    ``bound`` is telesurg.theory's computed bound; it agrees when ``measured_ultimate``, the run's
+    ultimate sup of the state norm, stays under it (``measured_peak`` is reported beside it).
+    """
     ok = measured_ultimate <= bound.bound
     return Claim(
         "Theorem 2 (no delay): ISS, ultimate bound c1^-1(c2(2 alpha_1 / (K_min omega)))",
@@ -681,12 +703,14 @@ def task_rows(k: dict, e: dict, scenario: Scenario) -> list[tuple[str, str, str]
 
 
 def metrics_markdown(m: dict, source: str, scenario: Scenario) -> str:
+    """report.md's metrics table (MODELS.md section 6), from ``source`` (summary.json, or the log)."""
     lines = ["## Metrics", "", f"From {source}.", "", "| metric | value | definition |", "|---|---|---|"]
     lines += [f"| {a} | {b} | {c} |" for a, b, c in metrics_rows(m, scenario)]
     return "\n".join(lines) + "\n"
 
 
 def description_markdown(scenario: Scenario) -> str:
+    """report.md's table of what the run was (:func:`telesurg.describe.describe`)."""
     lines = ["## The run", "", "| | |", "|---|---|"]
     rows = describe.describe(scenario)
     if scenario.task_space:  # two different arms, each with its own joints, coupled at their tips
@@ -706,6 +730,7 @@ def task_arms(scenario: Scenario) -> str:
 
 
 def not_judged_note(scenario: Scenario) -> str:
+    """Why report.md judges no Section 6 claim: another law than the paper's, or its law on other arms."""
     law = describe.law(scenario)
     used = law if law.startswith("custom law") else f"the {law} law"
     if scenario.controller.law == "adaptive":
@@ -719,6 +744,12 @@ def not_judged_note(scenario: Scenario) -> str:
 
 @dataclass
 class Report:
+    """What :func:`report_run` and the reproduction wrote: the claims, the figures and report.md.
+
+    With a run's status, its metrics (MODELS.md section 6) and their source, its law, and whether it
+    is the paper's system (its claims judged).
+    """
+
     claims: list[Claim]
     figures: list[Path]
     markdown_path: Path

@@ -87,6 +87,13 @@ class LiveServer(Output):
         self.server = None
 
     def open(self, simulation) -> None:
+        """Start the server on the run's context, before the log opens, and say where it listens.
+
+        Raises
+        ------
+        LiveViewError
+            The port cannot be served (busy, or the address refused); nothing was run.
+        """
         import foxglove
 
         # Bound before the log is opened: a busy port must not truncate the run.mcap of an earlier run.
@@ -102,6 +109,7 @@ class LiveServer(Output):
                                                   "; not loopback: anyone who can reach this port can connect"))
 
     def close(self, simulation, status: str, message: str, end_t: float) -> None:
+        """Stop the server."""
         if self.server is not None:
             self.server.stop()
 
@@ -118,9 +126,11 @@ class McapLog(Output):
 
     @property
     def files(self) -> dict[str, str]:
+        """The files this output writes: ``{"log": out/run.mcap, "summary": out/summary.json}``."""
         return {"log": str(self.out / "run.mcap"), "summary": str(self.out / "summary.json")}
 
     def open(self, simulation) -> None:
+        """Create the folder and open run.mcap (its scenario, versions and model written first)."""
         run = simulation.run
         self.out.mkdir(parents=True, exist_ok=True)
         self.writer = StateLogWriter(self.out / "run.mcap", simulation.scenario, run.plant.mjcf(),
@@ -129,16 +139,19 @@ class McapLog(Output):
         simulation.writer = self.writer
 
     def rows(self, rows, events, final: bool) -> None:
+        """Log the rows (/telesurg/state and /telesurg/pose, each at its rate), flushing when due."""
         write = self.writer.write
         for row in rows:
             write(row, final=final)
         self.writer.flush_if_due()
 
     def close(self, simulation, status: str, message: str, end_t: float) -> None:
+        """Finish run.mcap (its summary section and footer), however the run ended."""
         if self.writer is not None:
             self.writer.close()
 
     def write_summary(self, summary: dict) -> None:
+        """Write ``summary`` as out/summary.json (indented JSON), once the run has closed."""
         Path(self.files["summary"]).write_text(json.dumps(summary, indent=2) + "\n")
 
 
@@ -160,9 +173,11 @@ class Signals(Output):
         self._columns: dict[str, list] = {}
 
     def open(self, simulation) -> None:
+        """Take the run's /telesurg/state encoder."""
         self._encoder = encoder_of(simulation.run)
 
     def rows(self, rows, events, final: bool) -> None:
+        """Encode each row as its message and append its flattened fields to the columns."""
         from telesurg.mcaplog import _flatten
 
         message, columns = self._encoder.message, self._columns
@@ -172,6 +187,7 @@ class Signals(Output):
             _flatten(msg, columns)
 
     def close(self, simulation, status: str, message: str, end_t: float) -> None:
+        """Set ``t`` (s) and ``fields`` (each column as a float array, a row per sample)."""
         self.t = np.asarray(self._times, dtype=float)
         self.fields = {k: np.asarray(v, dtype=float) for k, v in self._columns.items()}
 
@@ -185,6 +201,7 @@ class Scene(Output):
         self.scene = None
 
     def open(self, simulation) -> None:
+        """Draw the scene's fixed entities and announce the run (steps, timestep, engine, scenario hash)."""
         from telesurg.foxglove_scene import FoxgloveScene
         from telesurg.provenance import scenario_hash
 
@@ -196,6 +213,7 @@ class Scene(Output):
         simulation.scene = self.scene
 
     def rows(self, rows, events, final: bool) -> None:
+        """Log the contact events, then draw each row's pose (not the final sample's)."""
         scene = self.scene
         for t, made in events:
             scene.event(t, "contact made" if made else "contact lost")
@@ -204,6 +222,7 @@ class Scene(Output):
                 scene.write(Sample(row, self.layout))
 
     def close(self, simulation, status: str, message: str, end_t: float) -> None:
+        """Log how the run ended at ``end_t`` (s) as an event (info, warning or error), then close."""
         if self.scene is None:
             return
         from foxglove.messages import LogLevel
@@ -222,6 +241,7 @@ class Operator(Output):
         self.session, self.notify = session, notify
 
     def open(self, simulation) -> None:
+        """Tell the session's notice (how to connect and send commands)."""
         if self.notify is not None:
             self.notify(self.session.notice)
 
@@ -230,6 +250,7 @@ class Operator(Output):
         self.session.start(simulation.context, simulation.scene)
 
     def close(self, simulation, status: str, message: str, end_t: float) -> None:
+        """Close the session (its listener and channels)."""
         self.session.close()
 
 
@@ -241,12 +262,14 @@ class Pacing(Output):
         self.writer = None
 
     def open(self, simulation) -> None:
+        """Start the wall clock the sim time is held to (after the log, whose writer it flushes)."""
         self.writer = simulation.writer
         if self.notify is not None:
             self.notify(f"pacing at {self.rate:g} sim s per wall s; Ctrl-C stops the run and finishes its log")
         self.start = time.perf_counter()
 
     def rows(self, rows, events, final: bool) -> None:
+        """Sleep until each row's sim time t is due, ``start + t / rate`` on the wall clock (s)."""
         for row in rows:
             target = self.start + row[1] / self.rate
             while (delay := target - time.perf_counter()) > 0:
@@ -263,6 +286,7 @@ class Progress(Output):
         self.bar = None
 
     def open(self, simulation) -> None:
+        """Show the bar (when enabled) over the scenario's steps."""
         if self.enabled:
             from tqdm import tqdm
 
@@ -270,10 +294,12 @@ class Progress(Output):
                             dynamic_ncols=True, leave=False)
 
     def after_chunk(self, steps_done: int) -> None:
+        """Move the bar to ``steps_done`` physics steps."""
         if self.bar is not None:
             self.bar.update(steps_done - self.bar.n)
 
     def close(self, simulation, status: str, message: str, end_t: float) -> None:
+        """Remove the bar."""
         if self.bar is not None:
             self.bar.close()
 
@@ -285,4 +311,5 @@ class ChunkHook(Output):
         self.hook = hook
 
     def after_chunk(self, steps_done: int) -> None:
+        """Call the hook with the physics steps done."""
         self.hook(steps_done)

@@ -87,9 +87,25 @@ def make_run(scenario: Scenario, *, rows: bool = True, plant: Plant | None = Non
              operator=None, slot=None):
     """The scenario's engine run (telesurg.engine.native.NativeRun or .python.PythonRun).
 
-    Args:
-        operator: a Python operator component in place of the scenario's (python engine only).
-        slot: a telesurg.engine.native.RunSlot whose MjData and buffer the run reuses (native only).
+    Parameters
+    ----------
+    scenario : telesurg.scenario.Scenario
+        The validated scenario.
+    rows : bool, default True
+        Keep the sampled rows (for a log or an output that wants them); False: summaries only.
+    plant : telesurg.model.Plant, optional
+        A compiled plant to reuse (default: compiled for the scenario).
+    chunk : int, default CHUNK
+        Physics steps per chunk, which sizes the row and event buffers.
+    operator : object, optional
+        A Python operator component in place of the scenario's (python engine only).
+    slot : telesurg.engine.native.RunSlot, optional
+        Whose MjData and buffer the run reuses (native only).
+
+    Returns
+    -------
+    telesurg.engine.native.NativeRun or telesurg.engine.python.PythonRun
+        The run, not yet stepped.
     """
     capacity = chunk // scenario.sample_every + 2 if rows else 0
     if scenario.simulation.engine == "native":
@@ -112,6 +128,38 @@ def callback_of(run):
 
 @dataclass
 class RunResult:
+    """One finished run (or one stopped early): what summary.json is made from.
+
+    Parameters
+    ----------
+    scenario : telesurg.scenario.Scenario
+        The scenario that ran.
+    steps : int
+        Physics steps done (``scenario.steps`` for a run that reached its end).
+    wall_seconds : float
+        Wall-clock time of the loop, s.
+    engine : str
+        "native" or "python".
+    accumulators : list of float
+        The run's flat metric accumulators (telesurg.metrics), then the law's ``SUMMARY_STATE``.
+    channel_states : object
+        The two channel directions' state blocks (telesurg.network.channel), or None for a channel
+        of the user's own.
+    status : str, default "ok"
+        "ok", "diverged", "failed" or "interrupted".
+    message : str, default ""
+        The one-line reason when the status is not "ok".
+    files : dict of str to str, optional
+        The files the run wrote: ``{"log": ".../run.mcap", "summary": ".../summary.json"}``; empty
+        without a log.
+    cpu_seconds : float, default 0.0
+        The process's CPU time over the loop, every thread, s (0 when not measured: a sweep's runs).
+    diverged_at : float, optional
+        The sim time of the divergence, s.
+    operator : dict, optional
+        An operator session's counts (telesurg.teleop), reported as summary.json's "operator".
+    """
+
     scenario: Scenario
     steps: int
     wall_seconds: float
@@ -127,9 +175,24 @@ class RunResult:
 
     @property
     def sim_time(self) -> float:
+        """The sim time the run reached: steps times the timestep.
+
+        Returns
+        -------
+        float
+            Simulated time, s.
+        """
         return self.steps * self.scenario.simulation.timestep
 
     def summary(self) -> dict:
+        """The run's summary.json (MODELS.md section 6), as telesurg.summary.run_summary writes it.
+
+        Returns
+        -------
+        dict
+            ``status``, ``message``, ``sync_error``, ``tissue``, ``energy``, ``network``,
+            ``controller`` and the rest, plus ``operator`` after an operator session.
+        """
         summary = run_summary(self.scenario, status=self.status, message=self.message, steps=self.steps,
                               wall_seconds=self.wall_seconds, engine=self.engine,
                               accumulators=self.accumulators, channel_states=self.channel_states,
@@ -143,7 +206,7 @@ class Simulation:
     """One scenario stepped to its end (or divergence) on its engine, its outputs told as it goes.
 
     The outputs (telesurg.run_outputs) are pluggable: a log, the 3D scene, a live server, pacing, a
-    person's commands, a progress bar -- or none (a sweep's summaries only). :meth:`run` returns the
+    person's commands, a progress bar -- or none (a sweep's summaries only). :meth:`run_loop` returns the
     :class:`RunResult`; a KeyboardInterrupt (Ctrl-C, or the CLI's SIGTERM handler) closes every output,
     then raises :class:`Interrupted` carrying the partial result.
     """
@@ -197,6 +260,25 @@ class Simulation:
             output.rows(rows, events, final)
 
     def run_loop(self) -> RunResult:
+        """Open every output, step the run chunk by chunk to its end, close the outputs.
+
+        The rows of each chunk go to every output; after the last chunk the final sample (the
+        state at t = duration) is taken and logged. A logged native run steps its next chunk on a
+        worker thread while this one writes the last (``overlap``).
+
+        Returns
+        -------
+        RunResult
+            The run, with status "ok", or "diverged" and its message (a divergence is not raised).
+
+        Raises
+        ------
+        Interrupted
+            On a KeyboardInterrupt (Ctrl-C, or the CLI's SIGTERM handler), once every output is
+            closed; it carries the partial result.
+        Exception
+            Whatever failed the run (a user's component raising), once the outputs are closed.
+        """
         self._open()
         scenario, run, chunk = self.scenario, self.run, self.chunk
         dt = scenario.simulation.timestep
@@ -334,25 +416,59 @@ def simulate(
     the CLI's SIGTERM handler) also finishes the log, then raises
     :class:`Interrupted` carrying the partial result.
 
-    Args:
-        scene: also log the Foxglove 3D scene and events (telesurg.foxglove_scene).
-        live_port: serve the log's channels over Foxglove's WebSocket protocol on
-            live_host (default 127.0.0.1) at this port (0: any free port) while the run goes on;
-            needs out_dir.
-        realtime: pace the run to this many sim seconds per wall second.
-        notify: called with one line when the live server is up and when pacing starts.
-        callback_installed: the caller has installed the native callback (telesurg.batch, many
-            runs on threads share it); only for the native engine.
-        overlap: let a logged native run step its next chunk while it writes the last one.
-        on_chunk: called with the physics steps done after each chunk (a soak test samples RSS).
-        operator: a telesurg.teleop.OperatorSession (python engine only): its component is the
-            run's operator, it adds its server options, metadata and channels, and its
-            summary goes into summary.json as "operator".
-        slot: a telesurg.engine.native.RunSlot: the run reuses its MjData and repacks its last
-            buffer (many short runs on one thread; native engine only, the result is the same).
-        signals: a telesurg.run_outputs.Signals: it collects /telesurg/state's fields as arrays, in
-            memory, with or without a log (the Python API's telesurg.run).
-        cpu_time: measure the process's CPU time over the loop (RunResult.cpu_seconds; False: 0).
+    Parameters
+    ----------
+    scenario : telesurg.scenario.Scenario
+        The validated scenario to run.
+    out_dir : str or pathlib.Path, optional
+        Write run.mcap and summary.json into this folder (default: no file).
+    progress : bool, optional
+        Show a progress bar on stderr (None: when stderr is a terminal).
+    plant : telesurg.model.Plant, optional
+        A compiled plant for this scenario to reuse (default: compiled for it).
+    scene : bool, default True
+        With ``out_dir``, also log the Foxglove 3D scene and events (telesurg.foxglove_scene).
+    live_port : int, optional
+        Serve the log's channels over Foxglove's WebSocket protocol on ``live_host`` at this port
+        (0: any free port) while the run goes on; needs ``out_dir``.
+    realtime : float, optional
+        Pace the run to this many sim seconds per wall second (one sample per chunk).
+    notify : callable, optional
+        Called with one line when the live server is up and when pacing starts.
+    callback_installed : bool, default False
+        The caller has installed the native callback (telesurg.batch: many runs on threads share
+        it); only for the native engine.
+    overlap : bool, default True
+        Let a logged native run step its next chunk while it writes the last one.
+    on_chunk : callable, optional
+        Called with the physics steps done after each chunk (a soak test samples RSS).
+    live_host : str, default "127.0.0.1"
+        The address the live server listens on.
+    operator : telesurg.teleop.OperatorSession, optional
+        A person's commands (python engine only): its component is the run's operator, it adds
+        its server options, metadata and channels, and its summary goes into summary.json as
+        "operator".
+    slot : telesurg.engine.native.RunSlot, optional
+        The run reuses its MjData and repacks its last buffer (many short runs on one thread;
+        native engine only, the result is the same).
+    signals : telesurg.run_outputs.Signals, optional
+        Collects /telesurg/state's fields as arrays, in memory, with or without a log (the Python
+        API's telesurg.run).
+    cpu_time : bool, default True
+        Measure the process's CPU time over the loop (RunResult.cpu_seconds; False: 0).
+
+    Returns
+    -------
+    RunResult
+        The run: its status ("ok", "diverged", "failed"), steps, times and what summary.json
+        reports.
+
+    Raises
+    ------
+    ValueError
+        ``live_port`` without ``out_dir``, or ``operator`` on the native engine.
+    Interrupted
+        On a KeyboardInterrupt, once the log is finished; it carries the partial result.
     """
     from telesurg.run_outputs import ChunkHook, LiveServer, McapLog, Operator, Pacing, Progress, Scene
 

@@ -1,4 +1,4 @@
-"""summary.json: what a run reports (README "summary.json"; MODELS.md section 6), from its accumulators.
+"""summary.json: what a run reports (docs/guide/outputs.md; MODELS.md section 6), from its accumulators.
 
 A pure function of the scenario and the numbers the engine accumulated as it
 ran (telesurg.metrics accumulators and the channels' counters), so memory
@@ -43,6 +43,38 @@ def _theta(a: list[float], joints: int) -> dict[str, list[float]]:
 
 def run_summary(scenario, *, status: str, message: str, steps: int, wall_seconds: float, engine: str,
                 accumulators, channel_states, files: dict, diverged_at: float | None = None) -> dict:
+    """summary.json for a run, from its scenario and what its engine accumulated (MODELS.md section 6).
+
+    Parameters
+    ----------
+    scenario : telesurg.scenario.Scenario
+        The scenario that ran.
+    status : str
+        "ok", "diverged", "failed" or "interrupted".
+    message : str
+        The one-line reason for a status other than "ok".
+    steps : int
+        Physics steps done.
+    wall_seconds : float
+        Wall-clock time of the loop, s.
+    engine : str
+        "native" or "python".
+    accumulators : sequence of float
+        The run's accumulators (telesurg.engine.run.BufferRun.accumulators).
+    channel_states : sequence or None
+        Each direction's final channel state, or None for a channel of the user's own.
+    files : dict
+        The files the run wrote, reported as they are.
+    diverged_at : float, optional
+        The sim time of the divergence, s.
+
+    Returns
+    -------
+    dict
+        The summary: status and times, ``sync_error``, ``theta_hat``, ``tissue``, ``energy``,
+        ``network``, ``controller``, and for the laws that have them ``task``, ``passivity``,
+        ``transparency`` and ``mmt``.
+    """
     a = [float(v) for v in accumulators]
     dt = scenario.simulation.timestep
     sim_time = steps * dt

@@ -256,10 +256,12 @@ class LiveCommands(_Drops):
         self._notes.append(text)
 
     def take(self, step: int) -> list[dict]:
+        """Every command received since the last step, in order (the inbox emptied); ``step`` is not used."""
         inbox = self._inbox
         return [inbox.popleft() for _ in range(len(inbox))] if inbox else []
 
     def notes(self) -> list[str]:
+        """The events noted since the last call, for the simulation's thread to log."""
         notes = self._notes
         return [notes.popleft() for _ in range(len(notes))] if notes else []
 
@@ -275,9 +277,11 @@ class LoggedCommands(_Drops):
             self._by_step.setdefault(step, []).append(command)
 
     def take(self, step: int) -> list[dict]:
+        """The logged commands that took effect at ``step``, in their order."""
         return self._by_step.pop(step, []) if self._by_step else []
 
     def notes(self) -> list[str]:
+        """No events: a replay notes none of its own (an empty list)."""
         return []
 
 
@@ -314,6 +318,12 @@ class CommandedOperator:
         self._drop_reported = False
 
     def force(self, t: float, tip, tip_velocity):
+        """F_h(k) (N) at the master tip ``tip`` (m), velocity ``tip_velocity`` (m/s), at time t (s).
+
+        Applies the commands due at step k, moves the target by a held velocity, then the built-in
+        impedance (telesurg.operator.impedance_force) with the intent K_h (x_target - x_home) plus the
+        commanded force; logs the intent on /telesurg/operator at the log rate.
+        """
         k = round(t / self.dt)
         commands = self.source.take(k)
         if commands:
@@ -379,6 +389,7 @@ class CommandListener(ServerListener):
         self._channels: dict[tuple[int, int], tuple[str, str, str]] = {}
 
     def on_client_advertise(self, client, channel) -> None:
+        """Remember a client's channel; note one on COMMAND_TOPIC as an event."""
         try:
             self._channels[(client.id, channel.id)] = (channel.topic, channel.encoding, channel.schema_name)
             if channel.topic == COMMAND_TOPIC:
@@ -388,9 +399,11 @@ class CommandListener(ServerListener):
             self.commands.drop(f"advertise failed: {type(exc).__name__}")
 
     def on_client_unadvertise(self, client, client_channel_id: int) -> None:
+        """Forget a client's channel."""
         self._channels.pop((client.id, client_channel_id), None)
 
     def on_message_data(self, client, client_channel_id: int, data: bytes) -> None:
+        """Offer a client's JSON message on COMMAND_TOPIC to the commands; drop (and count) anything else."""
         try:
             topic, encoding, _ = self._channels.get((client.id, client_channel_id), (None, None, None))
             if topic is None:
@@ -430,6 +443,7 @@ class OperatorSession:
                 "server_listener": CommandListener(self.source)}
 
     def metadata(self) -> dict[str, dict[str, str]]:
+        """The session's MCAP metadata record, under METADATA_NAME (its source and settings)."""
         return {METADATA_NAME: dict(self._metadata)}
 
     def start(self, context, scene=None) -> None:
@@ -454,11 +468,13 @@ class OperatorSession:
             scene.announce(self.notice)
 
     def close(self) -> None:
+        """Close the command and intent channels."""
         for channel in self._channels:
             channel.close()
         self._channels = []
 
     def summary(self) -> dict:
+        """summary.json's "operator": the session's source, the commands applied and dropped, the first dropped."""
         out = {"source": self._metadata["source"], "commands": self.component.applied,
                "dropped": self.source.dropped}
         if self.source.first_drop is not None:

@@ -1,13 +1,13 @@
 """Theorem 2's ultimate bound, evaluated (paper Section 4, corrected per NOTES.md).
 
 Without delay, the state is X = [q_m, q_s, q_m', q_s', e_m, e_s] in R^12 with
-e_m = q_m - q_s and e_s = q_s - q_m, and the Lyapunov function is
+e_m = q_m - q_s and e_s = q_s - q_m, and the Lyapunov function is ::
 
     V1 = r_m^T M_m r_m + r_s^T M_s r_s + 2 beta_m lambda |q_m|^2
          + 2 beta_s lambda |q_s|^2 + K lambda (|e_m|^2 + |e_s|^2),
 
 r = q' + lambda q, lambda a scalar gain (Lambda = lambda I). V1 is a quadratic
-form X^T P(q) X whose matrix is block diagonal: for each arm, in (q, q'),
+form X^T P(q) X whose matrix is block diagonal: for each arm, in (q, q'), ::
 
     B(q) = [[lambda^2 M(q) + 2 beta lambda I, lambda M(q)],
             [lambda M(q),                     M(q)      ]],
@@ -16,16 +16,16 @@ and K lambda I on the four error coordinates. With M = U diag(mu) U^T, B splits
 into the 2x2 blocks [[lambda^2 mu + 2 beta lambda, lambda mu], [lambda mu, mu]]
 with trace lambda^2 mu + 2 beta lambda + mu and determinant 2 beta lambda mu.
 So with p_min, p_max the extreme eigenvalues of P over the workspace (mu over
-the eigenvalues of M(q) for every q2, since M depends on q2 only),
+the eigenvalues of M(q) for every q2, since M depends on q2 only), ::
 
     c1(s) = p_min s^2 <= V1 <= p_max s^2 = c2(s),  c1^-1(c2(s)) = sqrt(p_max / p_min) s.
 
-The paper's eq. 15 gives V1' <= -K_min |X|^2 + 2 alpha_1 |X| with
+The paper's eq. 15 gives ``V1' <= -K_min |X|^2 + 2 alpha_1 |X|`` with ::
 
     K_min = min(2 K lambda^2, 2 K, 2 beta_m, 2 beta_s, 2 beta_m lambda^2, 2 beta_s lambda^2),
 
-so V1' < 0 outside |X| = 2 alpha_1 / (K_min omega), 0 < omega < 1, and the
-ultimate bound is
+so V1' < 0 outside ``|X| = 2 alpha_1 / (K_min omega)``, 0 < omega < 1, and the
+ultimate bound is ::
 
     |X| <= c1^-1(c2(2 alpha_1 / (K_min omega))) = sqrt(p_max / p_min) 2 alpha_1 / (K_min omega).
 
@@ -36,11 +36,11 @@ Choices the paper leaves open, made explicit here:
   beta is identified with their velocity gains, beta_m = B_h (operator damping)
   and beta_s = alpha (tissue damping). Both are parameters.
 - alpha_1 bounds the active inputs entering V1' as 2 r^T tau_active. Eq. 15
-  writes 2 alpha (q' + lambda q) <= 2 alpha |X|, which drops the factor
-  |r| <= sqrt(1 + lambda^2) |(q, q')| and the Jacobian that maps a tip force to
-  joint torques (|J^T f| <= sigma_max(J) |f|, sigma_max over the workspace). We
+  writes ``2 alpha (q' + lambda q) <= 2 alpha |X|``, which drops the factor
+  ``|r| <= sqrt(1 + lambda^2) |(q, q')|`` and the Jacobian that maps a tip force to
+  joint torques (``|J^T f| <= sigma_max(J) |f|``, sigma_max over the workspace). We
   keep both: alpha_1 = sqrt(1 + lambda^2) sigma_max (a_m + a_s), where
-  a_m = A |d| bounds the operator's intent F_h*, and a_s bounds
+  ``a_m = A |d|`` bounds the operator's intent F_h*, and a_s bounds
   alpha'_s = gamma F_e' - a(t) for the force driven by the active term: from
   gamma F' + F = a, alpha'_s = -F_a, whose steady amplitude per axis is
   A_a / sqrt(1 + (gamma omega_a)^2), so a_s = sqrt(2) A_a / sqrt(1 + (gamma omega_a)^2).

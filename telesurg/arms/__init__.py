@@ -37,7 +37,13 @@ def __getattr__(name: str):
 
 
 def models_dir() -> Path:
-    """The MJCF folder: telesurg/models once installed, models/ in a checkout."""
+    """The MJCF folder: telesurg/models once installed, models/ in a checkout.
+
+    Returns
+    -------
+    pathlib.Path
+        The folder holding scene.xml and arms/.
+    """
     here = Path(__file__).resolve().parent.parent
     installed = here / "models"
     return installed if (installed / "scene.xml").is_file() else here.parent / "models"
@@ -51,6 +57,11 @@ def shipped() -> dict[str, Path]:
 
     Cached by the folder's mtime (adding or removing an arm's folder changes it), since every
     scenario parsed asks.
+
+    Returns
+    -------
+    dict of str to pathlib.Path
+        Each shipped arm's name and its MJCF file (a new dict: the caller may change it).
     """
     folder = _arms_folder()
     key = (str(folder), folder.stat().st_mtime_ns)
@@ -67,7 +78,20 @@ def _arms_folder() -> Path:
 
 
 def arm_path(name_or_path: str, relative_to: Path | None = None) -> Path:
-    """The file an ``arm`` value means: a shipped arm's, else a path (relative to ``relative_to``)."""
+    """The file an ``arm`` value means: a shipped arm's, else a path (relative to ``relative_to``).
+
+    Parameters
+    ----------
+    name_or_path : str
+        A shipped arm's name (:func:`shipped`), or the path of an MJCF arm file (``~`` expanded).
+    relative_to : pathlib.Path, optional
+        The folder a relative path is taken from (a scenario file's); default: the working folder.
+
+    Returns
+    -------
+    pathlib.Path
+        The arm file; not checked to exist (:func:`load` and the scenario's validation do that).
+    """
     arms = shipped()
     if name_or_path in arms:
         return arms[name_or_path]
@@ -78,6 +102,18 @@ def arm_path(name_or_path: str, relative_to: Path | None = None) -> Path:
 
 
 def is_shipped(name: str) -> bool:
+    """Whether ``name`` is a shipped arm's name (a folder of models/arms), not a path.
+
+    Parameters
+    ----------
+    name : str
+        An ``arm`` value.
+
+    Returns
+    -------
+    bool
+        True when :func:`shipped` lists it.
+    """
     return name in shipped()
 
 
@@ -85,12 +121,29 @@ def load(name_or_path: str, *, gravity: float = 9.81, m1: float | None = None, m
          l1: float | None = None, l2: float | None = None):
     """An arm by its shipped name or the path of its MJCF file.
 
-    Args:
-        gravity: m/s^2, along -z.
-        m1, m2, l1, l2: planar2 only: its point masses (kg) and link lengths (m), as the scenario keys.
+    Parameters
+    ----------
+    name_or_path : str
+        A shipped arm ("planar2", "psm", "mtm", "panda") or the path of an MJCF arm file.
+    gravity : float, default 9.81
+        The gravitational acceleration, m/s^2, along -z.
+    m1, m2 : float, optional
+        planar2 only: its point masses at the link tips, kg (default: the file's, the paper's
+        2.3 and 4.6), as the scenario keys.
+    l1, l2 : float, optional
+        planar2 only: its link lengths, m (default: the file's, the paper's 0.5 and 0.5).
 
-    Raises:
-        ArmFileError: the file is missing, unreadable, or not an arm file (the message says why).
+    Returns
+    -------
+    telesurg.arms.arm.Arm
+        The arm compiled on its own.
+
+    Raises
+    ------
+    telesurg.arms.mjcf.ArmFileError
+        The file is missing, unreadable, or not an arm file (the message says why).
+    ValueError
+        ``m1``, ``m2``, ``l1`` or ``l2`` given for an arm other than planar2.
     """
     from telesurg.arms.arm import Arm
     from telesurg.arms.mjcf import check_arm_file

@@ -39,6 +39,7 @@ class ArmBinding:
 
     @property
     def planar(self) -> bool:
+        """Whether the side's arm is planar2, the paper's (its plane, closed forms, three parameters)."""
         return self.name == PLANAR2
 
     @property

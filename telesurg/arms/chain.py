@@ -54,6 +54,7 @@ WORKSPACE_SLOTS = 6
 
 
 def workspace_size(n: int) -> int:
+    """Doubles in an n-joint arm's workspace: WORKSPACE_SLOTS slots of 6 n (a spatial 6-vector per joint)."""
     return WORKSPACE_SLOTS * 6 * n
 
 
@@ -64,6 +65,7 @@ def theta_size(n: int, nbody: int) -> int:
 
 @kernel
 def slot(P, p, w, which):
+    """The offset of workspace slot ``which`` (WS_S, WS_V, WS_VR, WS_AR, WS_U, WS_F) in ``W[w:]``."""
     return w + which * 6 * int(P[p + N])
 
 

@@ -147,6 +147,7 @@ def apply_tip_torque(P, p, xfrc, Q, f):
 
 @kernel
 def clear_tip_force(P, p, xfrc):
+    """Zero the force and torque (xfrc_applied, 6 entries) on the arm's tip frame."""
     b = 6 * int(P[p + chain.TIP_FRAME])
     for i in range(6):
         xfrc[b + i] = 0.0
@@ -170,6 +171,7 @@ def write_torques(P, p, ctrl, Q, tau):
 
 @kernel
 def clear_torques(P, p, ctrl):
+    """Zero the arm's motor controls (each joint's ctrl)."""
     n = int(P[p + chain.N])
     ca = p + int(P[p + chain.A_CTRL])
     for j in range(n):

@@ -1,6 +1,6 @@
 """Arm files: an MJCF chain of hinge and slide joints with a motor each and a site ``tip``, read and checked.
 
-What an arm file must be (README "Arms"), each rule refused in one line that
+What an arm file must be (docs/tutorials/own-arm.md), each rule refused in one line that
 names the file and the fix (:class:`ArmFileError`, exit status 2 at the CLI):
 
 - an MJCF file MuJoCo reads and compiles on its own;
@@ -210,7 +210,7 @@ def body_parameters(model: mujoco.MjModel, body: int) -> np.ndarray:
 
 
 def torque_limit(model: mujoco.MjModel, actuator: int) -> float:
-    """The largest |torque| (N m, or N for a slide) the motor can apply: its ctrlrange times its gear,
+    """The largest torque magnitude (N m, or N for a slide) the motor can apply: its ctrlrange times its gear,
     its forcerange and its joint's actuatorfrcrange, whichever is tightest; inf when none is set."""
     limit = math.inf
     gear = abs(float(model.actuator_gear[actuator, 0]))
@@ -299,10 +299,12 @@ class ArmStructure:
 
     @property
     def nbody(self) -> int:
+        """The moving bodies theta parameterises (``len(bodies)``)."""
         return len(self.bodies)
 
     @property
     def p(self) -> int:
+        """p, the length of theta: 10 per moving body, then one armature per joint (chain.theta_size)."""
         return chain.theta_size(self.n, self.nbody)
 
     def pack(self, kind: float, dim: int, tip_frame: int, extra: list[float]) -> list[float]:

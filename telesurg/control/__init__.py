@@ -4,7 +4,7 @@ Built-in laws are written in the kernel form (telesurg.kernel), so both
 engines run them; their numbers in the native dispatch are their ``CODE``.
 Each runs on any arm, over its side's port (telesurg.control.base). A user's
 own law is ``controller.law = "package.module:ClassName"`` (python engine
-only): see README "A component of your own".
+only): see docs/tutorials/own-law.md.
 """
 
 from __future__ import annotations

@@ -56,6 +56,12 @@ STEP_GAIN, G_OVER_L1, STEP_LEAK, JOINTS = 0, 1, 2, 3
 
 
 def pack(controller, side: SideContext) -> Packed:
+    """One side's parameters and initial state, from the top-level ``[controller]`` keys.
+
+    MODELS.md section 1, ``adaptive`` (NOTES.md eqs. 6-9 and 13). Parameters [dt Gamma, g / l1
+    (1/s^2; 0 off planar2), dt sigma, lambda (n, 1/s), K (n, N m s/rad), q_ref (n: the arm's home
+    for ``reference = "home"``, else zeros), theta_hat(0)]; state: theta_hat(0).
+    """
     dt = side.timestep
     n = side.n
     reference = list(side.home) if controller.reference == "home" else [0.0] * n
@@ -66,6 +72,7 @@ def pack(controller, side: SideContext) -> Packed:
 
 
 def theta_logged(side: SideContext) -> int:
+    """How many parameters the law logs as theta_hat: all of theta_hat(0) (planar2: 3; else p)."""
     return len(side.theta_hat0)
 
 
@@ -128,4 +135,5 @@ def torque(U, port, xpos, xmat):
 
 
 def margin(config, network, scenario) -> float | None:
+    """None: summary.json reports no stability margin for the adaptive law."""
     return None

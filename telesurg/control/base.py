@@ -61,6 +61,48 @@ class SideContext:
 
     ``true_theta`` and ``theta_hat0`` are the arm's parameter vectors in the law's form: planar2's
     three (NOTES.md), else 10 per moving body and one armature per joint (telesurg.arms.chain).
+    Made by telesurg.engine.components.side_context; a user's own law gets it as ``context.side``.
+
+    Parameters
+    ----------
+    side : {"master", "slave"}
+        Which side the law runs on.
+    timestep : float
+        The physics step dt, s.
+    gravity : float
+        The gravitational acceleration, m/s^2 (along -z).
+    l1, l2 : float
+        planar2's true link lengths, m (known to every law, as the paper assumes); 0 on other arms.
+    true_theta : tuple of float
+        The arm's true parameters: planar2's [m2 l2^2, m2 l1 l2, (m1 + m2) l1^2] (kg m^2), else
+        the file's (MODELS.md section 7).
+    theta_hat0 : tuple of float
+        theta_hat(0), resolved for the arm (``controller.theta_hat0``, or
+        ``controller.theta_hat0_scale`` times ``true_theta``).
+    master_q0 : tuple of float
+        The master's initial joint positions, rad (m for a slide): the wave slave's q_sd(0).
+    forward_delay, backward_delay : float
+        The configured base delays, master to slave and back, s.
+    arm : str, default "planar2"
+        The arm as the scenario names it: "planar2", a shipped arm, or a file's path.
+    n : int, default 2
+        The arm's joints.
+    home : tuple of float, default (0.0, 0.0)
+        The arm file's home keyframe, rad (m for a slide); planar2: zeros.
+    joint_names : tuple of str, optional
+        The arm's joints in dof order (empty on planar2).
+    teleop : object, optional
+        The scenario's ``[teleop]`` table (task-space laws; MODELS.md section 8).
+    rotational_stiffness : float, default 0.0
+        The hand's K_r on the handle, N m/rad (task-space laws, master; MODELS.md section 8).
+    rotational_damping : float, default 0.0
+        The hand's B_r, N m s/rad.
+    hand_rotation : tuple of tuple of float, optional
+        Rows [t, rx, ry, rz] (s, rad) of the operator's 7-column waypoints: the handle's
+        axis-angle targets.
+    peer_joint_names : tuple of str, optional
+        The other side's arm's joints (a slave's jaw follows the master's gripper); empty for
+        planar2.
     """
 
     side: Literal["master", "slave"]
@@ -84,15 +126,40 @@ class SideContext:
     peer_joint_names: tuple[str, ...] = ()  # the other side's arm's joints (a jaw needs the master's gripper)
 
     def joint_index(self, name: str) -> int:
-        """The arm's joint called ``name``, or -1."""
+        """The arm's joint called ``name``, or -1.
+
+        Parameters
+        ----------
+        name : str
+            A joint's name in the arm file.
+
+        Returns
+        -------
+        int
+            Its index in :attr:`joint_names` (dof order), or -1 when the arm has none of that name.
+        """
         return self.joint_names.index(name) if name in self.joint_names else -1
 
     @property
     def g_over_l1(self) -> float:
+        """g / l1, the factor of planar2's gravity vector G(q; theta) (NOTES.md eq. 3).
+
+        Returns
+        -------
+        float
+            1/s^2; 0 on an arm without l1 (not planar2).
+        """
         return self.gravity / self.l1 if self.l1 else 0.0
 
     @property
     def planar(self) -> bool:
+        """Whether the arm is planar2, the paper's (closed forms, three parameters).
+
+        Returns
+        -------
+        bool
+            True for planar2.
+        """
         return self.arm == "planar2"
 
 
@@ -152,6 +219,7 @@ def held_allowance(U, port):
 
 @kernel
 def squared_norm(U, a, n):
+    """The squared Euclidean norm of the n entries at U[a:a+n] (in their own units, squared)."""
     total = 0.0
     for j in range(n):
         total += U[a + j] * U[a + j]

@@ -2,7 +2,7 @@
 
 Franken, Stramigioli, Misra, Secchi and Macchelli, IEEE TRO 2011. The transparency layer asks for a
 coupling torque tau_d (P+d, ``base = "pd"``, or force reflection, ``"pf"``); the passivity layer pays for
-it from the side's tank H. At step k, in this order:
+it from the side's tank H. At step k, in this order::
 
     send:    e = rho max(H - H_max, 0);  H -= e;  S += e        (the packet carries S, cumulative)
     receive: H += S_held - R;  R = S_held                        (each joule credited once)
@@ -59,6 +59,13 @@ TANK = True
 
 @dataclass(frozen=True)
 class Config:
+    """The ``[controller.energy_tank]`` keys (MODELS.md section 9.3).
+
+    ``base`` ("pd" or "pf"), ``stiffness`` K (N m/rad), ``damping`` B (N m s/rad), ``tank_initial``
+    H_0, ``tank_min`` H_min and ``tank_max`` H_max (J), ``transfer`` rho (per packet, 0 < rho <= 1)
+    and ``gravity``; refused unless 0 <= H_min < H_0 <= H_max.
+    """
+
     base: Literal["pd", "pf"] = spec("pd", doc="the transparency layer: P+d both ways (\"pd\"), or the slave's "
                                                "P+d and the tissue's force reflected to the master (\"pf\")")
     stiffness: Gain = spec(100.0, "N m/rad", gt=0.0, doc="K of the desired coupling")
@@ -77,6 +84,12 @@ SENT, CREDITED = BOOK, BOOK + 1
 
 
 def pack(config: Config, side: SideContext) -> Packed:
+    """One side's parameters and initial state (the law-module protocol of telesurg.control.base).
+
+    Parameters [side (0 master, 1 slave), dt (s), base (0 pd, 1 pf), H_0, H_min, H_max (J), rho,
+    K (n, N m/rad), B (n, N m s/rad), theta_g]; state: the energy book with its tank H = H_0 and
+    allowance H_0 - H_min, then S and R (J), both 0.
+    """
     n = side.n
     params = [0.0 if side.side == "master" else 1.0, side.timestep, 1.0 if config.base == "pf" else 0.0,
               config.tank_initial, config.tank_min, config.tank_max, config.transfer,
@@ -88,6 +101,7 @@ def pack(config: Config, side: SideContext) -> Packed:
 
 
 def theta_logged(side: SideContext) -> int:
+    """0: energy_tank logs no theta_hat."""
     return 0
 
 
@@ -110,6 +124,14 @@ def message(U, port):
 
 @kernel
 def torque(U, port, xpos, xmat):
+    """The two-layer torque tau_i = g_i + s tau_d,i (N m) at step k: MODELS.md section 9.3.
+
+    Send and receive on the tank (:func:`telesurg.control.base.tank_exchange`), then the
+    transparency layer's tau_d ("pd": K (q_j,held - q_i) - B q_i'; "pf" at the master:
+    -tau_e,held - B q_m'), scaled by s (:func:`telesurg.control.base.tank_scale`) so that the tank
+    stays at H_min or above; H -= dt tau_c . q' (J). Then the energy book on (tau_c, q'), with
+    d = s B q'^2 summed over the joints, and the allowance H_0 - H_min + E_in + R - S.
+    """
     p, s = int(U[port + SIDE_LAW_P]), int(U[port + SIDE_LAW_S])
     n, q, dq, h, tau, g = (int(U[port + SIDE_N]), int(U[port + SIDE_Q]), int(U[port + SIDE_DQ]),
                            int(U[port + SIDE_HELD]), int(U[port + SIDE_TAU]), int(U[port + SIDE_SCRATCH]))
@@ -144,4 +166,5 @@ def torque(U, port, xpos, xmat):
 
 
 def margin(config: Config, network: dict, scenario) -> float | None:
+    """None: summary.json reports no stability margin for energy_tank (its tank's lowest level instead)."""
     return None

@@ -66,6 +66,15 @@ DERIVED = ("c1_velocity", "c1_position", "c4_velocity", "c4_position", "c2", "c3
 
 @dataclass(frozen=True)
 class Config:
+    """The ``[controller.four_channel]`` keys (MODELS.md section 9.4).
+
+    The local controllers C_m, C_s (``cm_velocity``, ``cs_velocity`` in N m s/rad; ``cm_position``,
+    ``cs_position`` in N m/rad), the local force feedback C_5, C_6 (dimensionless), ``transparent``
+    with its ``nominal`` model ("rigid_body" or "damper"), ``nominal_damping`` b (N m s/rad) and
+    ``inertia`` alpha (in [0, 1)); with ``transparent = false`` only, the channels C_1, C_4 (as PDs)
+    and C_2, C_3 (each 0 when unset); ``gravity``.
+    """
+
     cm_velocity: Gain = spec(20.0, "N m s/rad", doc="Cm_v, the master's local controller: gain on q_m'")
     cm_position: Gain = spec(100.0, "N m/rad", doc="Cm_p, gain on x_m = q_m")
     cs_velocity: Gain = spec(20.0, "N m s/rad", doc="Cs_v, the slave's local controller: gain on q_s'")
@@ -119,6 +128,14 @@ STARTED, PREVIOUS = BOOK, BOOK + 1
 
 
 def pack(config: Config, side: SideContext) -> Packed:
+    """One side's parameters and initial state (the law-module protocol of telesurg.control.base).
+
+    Parameters [dt (s), alpha (the rigid-body nominal's inertia share, else 0), p, then per joint
+    own_v, own_p, cross_v, cross_p, local, remote (n each), the arm's true theta (the nominal
+    model), theta_g]: the master's own = C_m, cross = -C_4, local = C_6, remote = -C_2; the slave's
+    own = C_s, cross = C_1, local = -C_5, remote = C_3 (:func:`channels`). State: an empty energy
+    book, whether a step has been taken, and q'(k-1) (n).
+    """
     n = side.n
     c = channels(config, n)
     if side.side == "master":
@@ -134,6 +151,7 @@ def pack(config: Config, side: SideContext) -> Packed:
 
 
 def theta_logged(side: SideContext) -> int:
+    """0: four_channel logs no theta_hat."""
     return 0
 
 
@@ -144,6 +162,7 @@ def message_width(n: int, dim: int) -> int:
 
 @kernel
 def gain(U, p, n, which, j):
+    """Joint j's value of the per-joint parameter row ``which`` (OWN_V, OWN_P, CROSS_V, CROSS_P, LOCAL, REMOTE)."""
     return U[p + JOINTS + which * n + j]
 
 
@@ -169,6 +188,14 @@ def message(U, port):
 
 @kernel
 def torque(U, port, xpos, xmat):
+    """tau_i = g_i + tau_c,i with Lawrence's four channels (N m) at step k: MODELS.md section 9.4.
+
+    tau_c = -(own_v q' + own_p x) + (cross_v q'_held + cross_p x_held) + local tau_own +
+    remote tau_held, with x = q and tau_own this side's measured J^T F (the parameter rows of
+    :func:`pack`); the rigid-body nominal adds M_i(q_i) alpha a_held + C_i(q_i, q_i') q'_held, from
+    the arm's true theta. Then the energy book on (tau_c, q'), with d = own_v q'^2 summed over the
+    joints, and q'(k) kept for the next step's backward difference.
+    """
     p, s = int(U[port + SIDE_LAW_P]), int(U[port + SIDE_LAW_S])
     n, q, dq, h, tau, g = (int(U[port + SIDE_N]), int(U[port + SIDE_Q]), int(U[port + SIDE_DQ]),
                            int(U[port + SIDE_HELD]), int(U[port + SIDE_TAU]), int(U[port + SIDE_SCRATCH]))
@@ -201,4 +228,5 @@ def torque(U, port, xpos, xmat):
 
 
 def margin(config: Config, network: dict, scenario) -> float | None:
+    """None: summary.json reports no stability margin for four_channel."""
     return None

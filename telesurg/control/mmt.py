@@ -61,6 +61,13 @@ ENERGY_BOOK = True
 
 @dataclass(frozen=True)
 class Config:
+    """The ``[controller.mmt]`` keys (MODELS.md section 9.5).
+
+    ``stiffness`` K (N m/rad) and ``damping`` B (N m s/rad), the slave's tracking and each side's
+    damping; the estimator's ``forgetting`` lambda, ``covariance`` p_0, ``contact_force`` F_c (N)
+    and ``min_samples``; ``gravity``.
+    """
+
     stiffness: Gain = spec(100.0, "N m/rad", gt=0.0, doc="K, the slave's tracking of the held master position")
     damping: Gain = spec(20.0, "N m s/rad", gt=0.0, doc="B, each side's local damping")
     forgetting: float = spec(0.999, "", gt=0.0, le=1.0, doc="lambda, the RLS forgetting factor")
@@ -100,6 +107,12 @@ def initial_estimator(covariance: float) -> list[float]:
 
 
 def pack(config: Config, side: SideContext) -> Packed:
+    """One side's parameters and initial state (the law-module protocol of telesurg.control.base).
+
+    Parameters [side (0 master, 1 slave), dt (s), lambda, F_c (N), min_samples, K (n, N m/rad),
+    B (n, N m s/rad), theta_g]; state: an empty energy book, the estimator (theta = 0,
+    P = p_0 I: :func:`initial_estimator`), then the master's rendered force F_m (3, N), 0.
+    """
     n = side.n
     params = [0.0 if side.side == "master" else 1.0, side.timestep, config.forgetting, config.contact_force,
               float(config.min_samples), *per_joint(config.stiffness, n), *per_joint(config.damping, n),
@@ -108,6 +121,7 @@ def pack(config: Config, side: SideContext) -> Packed:
 
 
 def theta_logged(side: SideContext) -> int:
+    """0: mmt logs no theta_hat (its model is logged as ``mmt.*``)."""
     return 0
 
 
@@ -149,7 +163,7 @@ def message(U, port):
 
 @kernel
 def estimate(U, port, e, lam, contact_force):
-    """One RLS step on the contact sample of step k (MODELS.md 9.5), if |F_e| > contact_force, on the
+    """One RLS step on the contact sample of step k (MODELS.md 9.5), if ``|F_e| > contact_force``, on the
     estimator block at U[e:] (E_* offsets), with forgetting factor lam."""
     dim, fe, tip, tipv = (int(U[port + SIDE_DIM]), int(U[port + SIDE_MEASURED]), int(U[port + SIDE_TIP]),
                           int(U[port + SIDE_TIPV]))
@@ -198,6 +212,14 @@ def estimate(U, port, e, lam, contact_force):
 
 @kernel
 def torque(U, port, xpos, xmat):
+    """Each side's model-mediated torque (N m) at step k: MODELS.md section 9.5.
+
+    Slave: tau_s = g_s + K (q_m,held - q_s) - B q_s', its energy book on that port
+    (d = B q_s'^2 summed), then one RLS step (:func:`estimate`). Master: the held model rendered
+    from its own state, F_m = (k (z_0 - z_m) - b z_m') n (N) while the model is valid and
+    z_m = p_m . n < z_0, else 0, and tau_m = g_m + J_m^T F_m - B q_m'; its book on
+    (J_m^T F_m, q_m'), d = 0.
+    """
     p, s = int(U[port + SIDE_LAW_P]), int(U[port + SIDE_LAW_S])
     n, q, dq, h, tau, g = (int(U[port + SIDE_N]), int(U[port + SIDE_Q]), int(U[port + SIDE_DQ]),
                            int(U[port + SIDE_HELD]), int(U[port + SIDE_TAU]), int(U[port + SIDE_SCRATCH]))
@@ -236,4 +258,5 @@ def torque(U, port, xpos, xmat):
 
 
 def margin(config: Config, network: dict, scenario) -> float | None:
+    """None: summary.json reports no stability margin for mmt."""
     return None

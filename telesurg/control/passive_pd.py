@@ -36,6 +36,13 @@ ENERGY_BOOK = True  # MODELS.md 9.1: port (tau_c, q'), d = (K_dis + P_eps) |q'|^
 
 @dataclass(frozen=True)
 class Config:
+    """The ``[controller.passive_pd]`` keys (MODELS.md section 1, ``passive_pd``).
+
+    ``stiffness`` K_P (N m/rad), ``velocity_gain`` K_v, ``dissipation`` K_dis (unset: the passivity
+    limit (T_f + T_b)/2 K_P) and ``extra_damping`` P_eps (N m s/rad), each one number or one per
+    joint; ``gravity``, the compensation g_i.
+    """
+
     stiffness: Gain = spec(100.0, "N m/rad", gt=0.0, doc="K_P (one for every joint, or one per joint)")
     velocity_gain: Gain = spec(5.0, "N m s/rad", gt=0.0, doc="K_v")
     dissipation: Gain | None = spec(
@@ -54,12 +61,20 @@ def passivity_limit(config: Config, forward_delay: float, backward_delay: float,
 
 
 def dissipation(config: Config, side: SideContext) -> list[float]:
+    """K_dis per joint (N m s/rad): the configured value, else the passivity limit (T_f + T_b)/2 K_P
+    from the configured base delays (MODELS.md section 1, ``passive_pd``).
+    """
     if config.dissipation is not None:
         return per_joint(config.dissipation, side.n)
     return passivity_limit(config, side.forward_delay, side.backward_delay, side.n)
 
 
 def pack(config: Config, side: SideContext) -> Packed:
+    """One side's parameters and initial state (the law-module protocol of telesurg.control.base).
+
+    Parameters [dt (s), K_P (n, N m/rad), K_v (n, N m s/rad), K_dis + P_eps (n, N m s/rad),
+    theta_g]; state: an empty energy book (MODELS.md section 9.1).
+    """
     n = side.n
     damping = [d + e for d, e in zip(dissipation(config, side), per_joint(config.extra_damping, n))]
     return Packed([side.timestep, *per_joint(config.stiffness, n), *per_joint(config.velocity_gain, n), *damping,
@@ -67,6 +82,7 @@ def pack(config: Config, side: SideContext) -> Packed:
 
 
 def theta_logged(side: SideContext) -> int:
+    """0: passive_pd logs no theta_hat."""
     return 0
 
 
@@ -81,6 +97,12 @@ def message(U, port):
 
 @kernel
 def torque(U, port, xpos, xmat):
+    """tau_i = g_i - K_v (q_i' - q_j',held) - (K_dis + P_eps) q_i' - K_P (q_i - q_j,held), N m.
+
+    MODELS.md section 1, ``passive_pd`` (Lee and Spong 2006). Then one step of the energy book on
+    the port (tau_c, q_i'), with d = (K_dis + P_eps) q_i'^2 summed over the joints (MODELS.md
+    section 9.1).
+    """
     p = int(U[port + SIDE_LAW_P])
     n, q, dq, h, tau, g = (int(U[port + SIDE_N]), int(U[port + SIDE_Q]), int(U[port + SIDE_DQ]),
                            int(U[port + SIDE_HELD]), int(U[port + SIDE_TAU]), int(U[port + SIDE_SCRATCH]))

@@ -38,6 +38,12 @@ ENERGY_BOOK = True  # MODELS.md 9.1: port (tau_c, q'), d = B |q'|^2
 
 @dataclass(frozen=True)
 class Config:
+    """The ``[controller.pd]`` keys (MODELS.md section 1, ``pd``).
+
+    ``stiffness`` K (N m/rad) and ``damping`` B (N m s/rad), each one number for every joint or a
+    list of n; ``gravity``, the compensation g_i ("estimate", "true" or "none").
+    """
+
     stiffness: Gain = spec(100.0, "N m/rad", gt=0.0, doc="K (one for every joint, or one per joint)")
     damping: Gain = spec(20.0, "N m s/rad", gt=0.0, doc="B (one for every joint, or one per joint)")
     gravity: Gravity = spec("estimate", doc="gravity compensation g_i: theta_hat0, the true theta, or none")
@@ -48,12 +54,18 @@ DT, STIFFNESS = 0, 1
 
 
 def pack(config: Config, side: SideContext) -> Packed:
+    """One side's parameters and initial state (the law-module protocol of telesurg.control.base).
+
+    Parameters [dt (s), K (n, N m/rad), B (n, N m s/rad), theta_g]; state: an empty energy book
+    (MODELS.md section 9.1).
+    """
     n = side.n
     return Packed([side.timestep, *per_joint(config.stiffness, n), *per_joint(config.damping, n),
                    *gravity_theta(config.gravity, side)], empty_book())
 
 
 def theta_logged(side: SideContext) -> int:
+    """0: P+d logs no theta_hat."""
     return 0
 
 
@@ -68,6 +80,11 @@ def message(U, port):
 
 @kernel
 def torque(U, port, xpos, xmat):
+    """tau_i = g_i + K (q_j,held - q_i) - B q_i' (N m) into the side's torque row: MODELS.md section 1, ``pd``.
+
+    Then one step of the energy book on the port (tau_c = tau_i - g_i, q_i'), with d = B q_i'^2
+    summed over the joints (MODELS.md section 9.1).
+    """
     p = int(U[port + SIDE_LAW_P])
     n, q, dq, h, tau, g = (int(U[port + SIDE_N]), int(U[port + SIDE_Q]), int(U[port + SIDE_DQ]),
                            int(U[port + SIDE_HELD]), int(U[port + SIDE_TAU]), int(U[port + SIDE_SCRATCH]))

@@ -97,6 +97,7 @@ W_RCM, W_SHAFT, W_DRIFT, W_R, W_OMEGA, W_CHAIN = 0, 1, 2, 3, 12, 15
 
 
 def w_j(n):  # J, 6 x n row-major
+    """The offset of J (6 x n, row-major) in a side's task workspace: after the chain mask of n entries."""
     return W_CHAIN + n
 
 
@@ -187,12 +188,24 @@ class SlaveGains:
 
 @dataclass(frozen=True)
 class PPGains(SlaveGains):
+    """The ``[controller.task_pp]`` keys: the slave's gains, and the master's spring to the slave's pose.
+
+    MODELS.md section 8, ``task_pp``: ``master_stiffness`` K_m (N/m) and ``coupling_damping`` B_c
+    (N s/m) in F_m = K_m (a_m,h + R^T (p_s,h - a_s,h) / s - p_m) - B_c v_m.
+    """
+
     master_stiffness: float = spec(200.0, "N/m", ge=0.0, doc="task_pp: K_m, the master's spring to the slave")
     coupling_damping: float = spec(5.0, "N s/m", ge=0.0, doc="task_pp: B_c, the master's damping")
 
 
 @dataclass(frozen=True)
 class WaveGains(SlaveGains):
+    """The ``[controller.task_wave]`` keys: the slave's gains, with its wave port's own.
+
+    MODELS.md section 8, ``task_wave``: ``stiffness`` K_p (N/m) and ``damping`` K_d (N s/m) of the
+    slave's coupling to x_d, and the wave ``impedance`` b (N s/m) per world axis.
+    """
+
     stiffness: float = spec(300.0, "N/m", gt=0.0, le=1e7, doc="task_wave: K_p, the slave's spring to x_d")
     damping: float = spec(20.0, "N s/m", gt=0.0, le=1e5, doc="task_wave: K_d, the slave's damper")
     impedance: float = spec(20.0, "N s/m", gt=0.0, le=1e6, doc="task_wave: wave impedance b per axis")
@@ -200,12 +213,24 @@ class WaveGains(SlaveGains):
 
 @dataclass(frozen=True)
 class TDPAGains(SlaveGains):
+    """The ``[controller.task_tdpa]`` keys: the slave's gains and the master PC's velocity threshold.
+
+    MODELS.md section 9.6, ``task_tdpa``: ``velocity_threshold`` v_th (m/s), below which the
+    master's passivity controller does not act.
+    """
+
     velocity_threshold: float = spec(0.0, "m/s", ge=0.0,
                                      doc="task_tdpa: v_th, the master's PC acts only above |x_m'| = v_th")
 
 
 @dataclass(frozen=True)
 class MMTGains(SlaveGains):
+    """The ``[controller.task_mmt]`` keys: the slave's gains and its estimator's.
+
+    MODELS.md section 9.6, ``task_mmt`` (the estimator of section 9.5): ``forgetting`` lambda,
+    ``covariance`` p_0, ``contact_force`` F_c (N) and ``min_samples``.
+    """
+
     forgetting: float = spec(0.999, "", gt=0.0, le=1.0, doc="task_mmt: lambda, the RLS forgetting factor")
     covariance: float = spec(1e4, "", gt=0.0, doc="task_mmt: p_0, the estimator's P(0) = p_0 I")
     contact_force: float = spec(0.05, "N", ge=0.0, doc="task_mmt: F_c, a sample is taken while |F_e| > F_c")
@@ -214,6 +239,14 @@ class MMTGains(SlaveGains):
 
 @dataclass(frozen=True)
 class FourChannelGains(SlaveGains):
+    """The ``[controller.task_four_channel]`` keys: the slave's gains and Lawrence's channels per axis.
+
+    MODELS.md section 9.6, ``task_four_channel``: the local controllers C_m, C_s (velocity gains in
+    N s/m, position gains in N/m), the local force feedback C_5, C_6 (dimensionless),
+    ``transparent`` and ``nominal_damping`` b (N s/m); with ``transparent = false``, C_1, C_4 (PDs)
+    and C_2, C_3 (each 0 when unset).
+    """
+
     cm_velocity: float = spec(20.0, "N s/m", doc="task_four_channel: Cm_v, the master's local gain on v^_m")
     cm_position: float = spec(200.0, "N/m", doc="task_four_channel: Cm_p, on x^_m")
     cs_velocity: float = spec(20.0, "N s/m", doc="task_four_channel: Cs_v, the slave's local gain on v_s")
@@ -232,6 +265,12 @@ class FourChannelGains(SlaveGains):
 
 @dataclass(frozen=True)
 class TankGains(SlaveGains):
+    """The ``[controller.task_tank]`` keys: the slave's gains and each side's energy tank.
+
+    MODELS.md section 9.6, ``task_tank`` (the tank rule of section 9.3): ``tank_initial`` H_0,
+    ``tank_min`` H_min, ``tank_max`` H_max (J) and ``transfer`` rho (per packet).
+    """
+
     tank_initial: float = spec(0.5, "J", gt=0.0, doc="task_tank: H_0, each tank at t = 0")
     tank_min: float = spec(0.01, "J", ge=0.0, doc="task_tank: H_min, below which no desired output takes a tank")
     tank_max: float = spec(1.0, "J", gt=0.0, doc="task_tank: H_max, above which a fraction goes to the other side")
@@ -480,6 +519,14 @@ def grip_target(U, port, p, t, home):
 
 @kernel
 def master_message(U, port, t):
+    """The master's message at step k (MODELS.md section 8): [w_m (3), p_m (3), R_m (9), v_m (3), w (3), c(k), g(k)].
+
+    w_m is task_wave's wave u_m = sqrt(2b) x_m' - v_w (in sqrt(W), per axis; 0 for the other laws),
+    p_m the tip (m), R_m its rotation (row-major), v_m its linear velocity (m/s), w its
+    angular velocity (rad/s), c(k) the clutch and g(k) the gripper's angle (rad; 0 without one).
+    Then zeros to the message's width, except task_tank's cumulative energy sent S (J; entry 25)
+    and task_four_channel's F_h (N; entries 26-28), MODELS.md section 9.6.
+    """
     p, s = int(U[port + SIDE_LAW_P]), int(U[port + SIDE_LAW_S])
     tw = int(U[port + SIDE_TASK])
     out, tip, tipv, h = (int(U[port + SIDE_OUT]), int(U[port + SIDE_TIP]), int(U[port + SIDE_TIPV]),
@@ -671,6 +718,15 @@ def wave_coupling(U, port, axis):
 
 @kernel
 def slave_message(U, port):
+    """The slave's message at step k (MODELS.md section 8): [w_s (3), p_s (3), R_s (9), F_e (3), a_s (3), a_m (3), E_s].
+
+    w_s is task_wave's wave v_s,w = u_s - sqrt(2/b) F_c,s (0 for the other laws), p_s the tip (m),
+    R_s its rotation (row-major), F_e(k) the tissue's force (N), a_s and a_m the mapping's anchors
+    (m) and E_s its release epoch, as they were after step k - 1 (at k = 0: zero anchors, epoch -1,
+    and x_d(0) = p_s(0) set for the wave). Then task_tank's S (J; entry 25), task_mmt's model
+    [valid, k, b, z_0, n (3)] (entries 26-32) or task_four_channel's tip velocity (m/s; entries
+    26-28), MODELS.md section 9.6.
+    """
     p, s = int(U[port + SIDE_LAW_P]), int(U[port + SIDE_LAW_S])
     tw, tip, h, out = (int(U[port + SIDE_TASK]), int(U[port + SIDE_TIP]), int(U[port + SIDE_HELD]),
                        int(U[port + SIDE_OUT]))
@@ -1016,7 +1072,7 @@ def torque(U, port, xpos, xmat):
 
 @kernel
 def accumulate(U, acc, tracking, dim):
-    """A logged sample: |e_p|, the orientation error, |F_m + k_f R^T F_e,h| and the RCM drift."""
+    """A logged sample: ``|e_p|``, the orientation error, ``|F_m + k_f R^T F_e,h|`` and the RCM drift."""
     row = int(U[H_R_TASK])
     e = 0.0
     for i in range(dim):

@@ -4,7 +4,7 @@ Hannaford and Ryu, IEEE TRA 2002; Ryu, Kwon and Hannaford, IEEE TRA 2004; Ryu, A
 Mechatronics 2010; Artigas et al., IROS 2010 (position-based, drift-free PC). The network is the
 two-port between the master's velocity and the slave's command position q_d; each side's passivity
 observer keeps the energy book of MODELS.md 9.1 at its network port, and its passivity controller keeps
-E_out(k) <= A(k), the other side's E_in in the packet it holds:
+E_out(k) <= A(k), the other side's E_in in the packet it holds::
 
     slave (admittance type), step k:
         tau_s = g_s + K (q_d(k) - q_s) - B q_s'
@@ -65,6 +65,12 @@ ENERGY_BOOK = True
 
 @dataclass(frozen=True)
 class Config:
+    """The ``[controller.tdpa]`` keys (MODELS.md section 9.2).
+
+    ``base`` ("pp": the slave returns its spring's force; "pf": the tissue's), ``stiffness`` K
+    (N m/rad), ``damping`` B (N m s/rad), ``velocity_threshold`` v_th (rad/s) and ``gravity``.
+    """
+
     base: Literal["pp", "pf"] = spec("pp", doc="the coupling under the PCs: the slave returns its spring's force "
                                                "K (q_d - q_s) (\"pp\") or the tissue's, J^T F_e (\"pf\")")
     stiffness: Gain = spec(100.0, "N m/rad", gt=0.0, doc="K, the slave's spring to its command q_d")
@@ -79,6 +85,12 @@ SIDE, DT, BASE, THRESHOLD, JOINTS = 0, 1, 2, 3, 4
 
 
 def pack(config: Config, side: SideContext) -> Packed:
+    """One side's parameters and initial state (the law-module protocol of telesurg.control.base).
+
+    Parameters [side (0 master, 1 slave), dt (s), base (0 pf, 1 pp), v_th (rad/s), K (n, N m/rad),
+    B (n, N m s/rad), theta_g]; state: an empty energy book, then the slave's command
+    q_d(0) = q_m(0) (n; unused on the master).
+    """
     n = side.n
     params = [0.0 if side.side == "master" else 1.0, side.timestep, 1.0 if config.base == "pp" else 0.0,
               config.velocity_threshold, *per_joint(config.stiffness, n), *per_joint(config.damping, n),
@@ -87,6 +99,7 @@ def pack(config: Config, side: SideContext) -> Packed:
 
 
 def theta_logged(side: SideContext) -> int:
+    """0: tdpa logs no theta_hat."""
     return 0
 
 
@@ -118,6 +131,16 @@ def message(U, port):
 
 @kernel
 def torque(U, port, xpos, xmat):
+    """Each side's torque under its passivity controller (N m) at step k: MODELS.md section 9.2.
+
+    Master (impedance type): P' = f_fb . q_m', W = A_m - (E_out,m(k-1) + dt max(-P', 0)),
+    beta = -W / (dt q_m' . q_m') when P' < 0, W < 0 and the speed exceeds v_th (else 0), and
+    tau_m = g_m - f_fb - beta q_m' - B q_m'. Slave (admittance type):
+    tau_s = g_s + K (q_d(k) - q_s) - B q_s', with the command velocity v = (q_m,held - q_d(k)) / dt
+    corrected along f_s when the port would put out more than its allowance, then
+    q_d(k+1) = q_d(k) + dt v. Each keeps the energy book on its port (master: -f_fb - beta q_m',
+    q_m', d = beta q_m' . q_m'; slave: f_s, v, d = -W / dt).
+    """
     p, s = int(U[port + SIDE_LAW_P]), int(U[port + SIDE_LAW_S])
     n, q, dq, h, tau, g = (int(U[port + SIDE_N]), int(U[port + SIDE_Q]), int(U[port + SIDE_DQ]),
                            int(U[port + SIDE_HELD]), int(U[port + SIDE_TAU]), int(U[port + SIDE_SCRATCH]))
@@ -162,4 +185,5 @@ def torque(U, port, xpos, xmat):
 
 
 def margin(config: Config, network: dict, scenario) -> float | None:
+    """None: summary.json reports no stability margin for tdpa (its passivity violation instead)."""
     return None

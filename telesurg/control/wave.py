@@ -58,6 +58,12 @@ ENERGY_BOOK = True  # MODELS.md 9.1: the wave ports (master: -tau_c,m, q_m'; sla
 
 @dataclass(frozen=True)
 class Config:
+    """The ``[controller.wave]`` keys (MODELS.md section 1, ``wave``).
+
+    ``impedance`` b (N m s/rad), ``stiffness`` K_p (N m/rad) and ``damping`` K_d (N m s/rad), the
+    slave's gains, each one number or one per joint; ``gravity``, the compensation g_i.
+    """
+
     impedance: Gain = spec(10.0, "N m s/rad", gt=0.0, doc="wave impedance b (one for every joint, or one per joint)")
     stiffness: Gain = spec(100.0, "N m/rad", gt=0.0, doc="K_p, slave position gain")
     damping: Gain = spec(10.0, "N m s/rad", gt=0.0, doc="K_d, slave velocity gain")
@@ -71,6 +77,12 @@ B, SQRT_2B, SQRT_2_OVER_B, KP, KD = range(5)
 
 
 def pack(config: Config, side: SideContext) -> Packed:
+    """One side's parameters and initial state (the law-module protocol of telesurg.control.base).
+
+    Parameters [side (0 master, 1 slave), dt (s), then per joint b, sqrt(2b), sqrt(2/b), K_p, K_d
+    (n each), theta_g]; state: an empty energy book, then q_sd(0) = q_m(0) (n; unused on the
+    master).
+    """
     n = side.n
     b = per_joint(config.impedance, n)
     params = [0.0 if side.side == "master" else 1.0, side.timestep, *b, *[math.sqrt(2.0 * v) for v in b],
@@ -80,6 +92,7 @@ def pack(config: Config, side: SideContext) -> Packed:
 
 
 def theta_logged(side: SideContext) -> int:
+    """0: the wave law logs no theta_hat."""
     return 0
 
 
@@ -115,6 +128,14 @@ def message(U, port):
 
 @kernel
 def torque(U, port, xpos, xmat):
+    """Each side's wave-variable torque (N m) at step k: MODELS.md section 1, ``wave``.
+
+    Master: tau_m = g_m - tau_c,m with tau_c,m = b q_m' - sqrt(2b) v_m, v_m the held wave. Slave:
+    tau_s = g_s + tau_c,s with tau_c,s = (K_d (sqrt(2b) u_s / b - q_s') + K_p (q_sd - q_s)) /
+    (1 + K_d / b), then q_sd(k+1) = q_sd(k) + dt qd_s', qd_s' = (sqrt(2b) u_s - tau_c,s) / b. Then
+    one step of the energy book on the wave ports (master: -tau_c,m, q_m'; slave: tau_c,s, qd_s'),
+    d = 0 (MODELS.md section 9.1).
+    """
     p, s = int(U[port + SIDE_LAW_P]), int(U[port + SIDE_LAW_S]) + BOOK
     n, q, dq, h, tau, g = (int(U[port + SIDE_N]), int(U[port + SIDE_Q]), int(U[port + SIDE_DQ]),
                            int(U[port + SIDE_HELD]), int(U[port + SIDE_TAU]), int(U[port + SIDE_SCRATCH]))
@@ -141,4 +162,5 @@ def torque(U, port, xpos, xmat):
 
 
 def margin(config: Config, network: dict, scenario) -> float | None:
+    """None: summary.json reports no stability margin for wave (MODELS.md section 6)."""
     return None

@@ -1,9 +1,9 @@
-"""When a run counts as diverged, as kernels both engines call (documented in the README).
+"""When a run counts as diverged, as kernels both engines call (docs/guide/running.md).
 
-Checked at every step: |tau| <= MAX_TORQUE for every joint, before MuJoCo
-sees the torque. Checked at every sample: the state is finite, |q| <=
-MAX_JOINT_ANGLE, |q'| <= MAX_JOINT_SPEED, |theta_hat| <= MAX_THETA_HAT, and
-MuJoCo raised no warning.
+Checked at every step: ``|tau| <= MAX_TORQUE`` for every joint, before MuJoCo
+sees the torque. Checked at every sample: the state is finite,
+``|q| <= MAX_JOINT_ANGLE``, ``|q'| <= MAX_JOINT_SPEED``,
+``|theta_hat| <= MAX_THETA_HAT``, and MuJoCo raised no warning.
 """
 
 from __future__ import annotations
@@ -54,6 +54,7 @@ def torques_in_bounds(U, side):
 
 @kernel
 def total(Q, a, n):
+    """The sum of Q[a:a+n]: finite exactly when every entry is (a cheap check of a block's finiteness)."""
     value = 0.0
     for i in range(n):
         value += Q[a + i]
@@ -62,6 +63,7 @@ def total(Q, a, n):
 
 @kernel
 def largest(Q, a, n):
+    """The largest magnitude in Q[a:a+n], 0 for n = 0 (a non-finite entry is caught by :func:`total`)."""
     value = 0.0
     for i in range(n):
         value = max(value, abs(Q[a + i]))

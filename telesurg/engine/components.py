@@ -52,6 +52,14 @@ def side_context(scenario, side: str, arms: tuple[ArmBinding, ArmBinding] | None
 
 @dataclass(frozen=True)
 class Packs:
+    """Every built-in component of a scenario as numbers (:func:`pack`); a user's own component is None.
+
+    The law's code and both sides' packs, each channel direction's plan, the tissue's contact and
+    model, the motion, the operator and the metric accumulators, with what sizes the buffer: the
+    sides' contexts and arms, the parameters each side logs, and the law's message width, energy
+    book, logged fields and summary entries.
+    """
+
     law_code: int  # -1: a user's own law
     wave: bool  # the receiver's t = 0 message is the zero wave
     master: Packed | None  # None: a user's own law
@@ -77,10 +85,12 @@ class Packs:
 
     @property
     def payload(self) -> int:
+        """The doubles in a channel packet: the message, the master's q and tip, and E_in with an energy book."""
         return L.payload_width(self.arms[0].n, self.arms[0].dim, self.task, self.law_message, self.book)
 
     @property
     def message(self) -> int:
+        """The doubles in the law's message: 2 n, the law's own width, or the task-space port's."""
         return L.message_width(self.arms[0].n, self.task, self.law_message)
 
 
@@ -142,12 +152,22 @@ def pack_tissue(scenario, planar: bool | None = None) -> Packed:
 def pack(scenario, theta_counts: tuple[int, int] | None = None, memo: dict | None = None) -> Packs:
     """Every built-in component of the scenario as numbers; a user's own is None.
 
-    Args:
-        theta_counts: the parameters a user's own law logs per side (its ``theta_hat``), which only
-            the constructed component knows.
-        memo: a dict kept from run to run (telesurg.engine.native.RunSlot): the channel's plans are
-            reused while the run's ``[channel]`` and ``[simulation]`` are the very objects they were
-            made from (a sweep's runs share the sections their keys do not touch).
+    Parameters
+    ----------
+    scenario : telesurg.scenario.Scenario
+        The validated scenario.
+    theta_counts : tuple of int, optional
+        The parameters a user's own law logs per side (its ``theta_hat``), which only the
+        constructed component knows; default: the built-in law's ``theta_logged``.
+    memo : dict, optional
+        A dict kept from run to run (telesurg.engine.native.RunSlot): the channel's plans are
+        reused while the run's ``[channel]`` and ``[simulation]`` are the very objects they were
+        made from (a sweep's runs share the sections their keys do not touch).
+
+    Returns
+    -------
+    Packs
+        The scenario's components as parameter and state lists.
     """
     law_name = scenario.controller.law
     law = LAWS.get(law_name)
@@ -224,6 +244,7 @@ class Memory:
         self.size = size
 
     def block(self, values) -> int:
+        """Append ``values`` as a float64 block; return its offset in the buffer."""
         at = self.size
         array = np.asarray(values, dtype=np.float64).ravel()
         self.blocks.append(array)
@@ -231,6 +252,7 @@ class Memory:
         return at
 
     def reserve(self, n: int) -> int:
+        """Append a block of n zeros; return its offset in the buffer."""
         return self.block(np.zeros(n))
 
     def image(self, size: int) -> np.ndarray:
@@ -269,6 +291,7 @@ class Buffer:
 
     @property
     def size(self) -> int:
+        """The buffer's length in doubles."""
         return int(self.image.size)
 
 

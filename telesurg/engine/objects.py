@@ -2,7 +2,7 @@
 
 For tests and notebooks that check a discrete rule in isolation: a channel
 direction, the tissue, the operator, or a law on planar2's arm, each called
-once per step k as the loop calls it (README "Discrete-time semantics").
+once per step k as the loop calls it (docs/concepts/closed-loop.md).
 Nothing here runs in the engines: they call the same kernels through
 telesurg.engine.step.
 """
@@ -33,10 +33,18 @@ class KernelChannel:
         return None if step < 0.0 else (tuple(s[channel.HELD:channel.HELD + self.width]), step)
 
     def receive(self, k: int):
+        """Step k's receive (telesurg.network.channel.receive): the packets playable at k are offered.
+
+        Returns (the held payload as a tuple, its send step), or None while nothing is held.
+        """
         channel.receive(self.params, 0, self.state, 0, k)
         return self._held()
 
     def send(self, k: int, sample):
+        """Step k's send of ``sample`` (the sender's payload) if k is a send step.
+
+        Returns what is held after it, as :meth:`receive` does (a zero-delay packet is held at once).
+        """
         channel.send(self.params, 0, self.draws, 0, self.state, 0, k, list(sample), 0)
         return self._held()
 
@@ -51,6 +59,11 @@ class KernelTissue:
         self.active = 0.0
 
     def force(self, t: float, tip, tip_velocity):
+        """F_e(k) (N) for the tip at ``tip`` (m) moving at ``tip_velocity`` (m/s) at time t (s); advances the model.
+
+        The motion gives a(t), w_s(t) and w_s'(t) (MODELS.md section 4), the contact the deformation
+        (MODELS.md section 3); ``active`` keeps a(t) (N).
+        """
         code, params = self._motion
         active, surface, rate = motion(code, params, 0, t)
         self.active = active
@@ -58,18 +71,22 @@ class KernelTissue:
                                     tip_velocity[1], active, surface, rate)
 
     def surface_height(self, t: float) -> float:
+        """The drawn tissue's height (m): the unilateral surface, or the attached tip's height plus w_s(t)."""
         return self.state[contact.HEIGHT]
 
     @property
     def rest(self) -> float:
+        """The tissue body's rest height (m): the surface where the scene placed it."""
         return self.state[contact.REST]
 
     @property
     def in_contact(self) -> float:
+        """1.0 while the tip penetrates the unilateral surface, else 0.0."""
         return self.state[contact.IN_CONTACT]
 
     @property
     def penetration(self) -> float:
+        """The penetration p = y_s(t_k) - y_tip(k) (m; unilateral contact)."""
         return self.state[contact.PENETRATION]
 
 
@@ -81,6 +98,11 @@ class KernelOperator:
         self.state = list(packed.state)
 
     def force(self, t: float, tip, tip_velocity):
+        """F_h(k) (N) at the master tip ``tip`` (m), velocity ``tip_velocity`` (m/s), at time t (s).
+
+        The intent minus the impedance about x_home (NOTES.md eq. 5; MODELS.md section 5); advances
+        to step k + 1 (the last velocity, for x'').
+        """
         out = [0.0] * len(tip)
         operator_force(self.params, 0, self.state, 0, t, list(tip), 0, list(tip_velocity), 0, out, 0)
         return tuple(out)
@@ -125,17 +147,20 @@ class KernelLaw:
         U[at["held"]:at["held"] + len(held)] = held
 
     def message(self, q, dq, received) -> tuple[float, ...]:
+        """The law's message (4 floats) for q (rad), dq (rad/s) and the held payload ``received``."""
         self._set(q, dq, received)
         self.module.message(self.U, 0)
         return tuple(self.U[self.at["out"]:self.at["out"] + 4])
 
     def torque(self, q, dq, received) -> tuple[float, ...]:
+        """The law's torques (2, N m) for q (rad), dq (rad/s) and the held payload; advances its state one step."""
         self._set(q, dq, received)
         self.module.torque(self.U, 0, [], [])
         return tuple(self.U[self.at["tau"]:self.at["tau"] + 2])
 
     @property
     def theta_hat(self) -> tuple[float, ...] | None:
+        """The law's current theta_hat (its whole state), or None for a law that logs none."""
         if not self.module.LOGS_THETA_HAT:
             return None
         return tuple(self.U[self.at["s"]:self.at["s"] + self._state_size])

@@ -5,9 +5,8 @@
 compiles -- as ordinary Python over a list holding the run's buffer, so the
 two engines run one composer in one order and their logs agree bit for bit.
 Where the scenario names a component of the user's own
-(``controller.law = "package.module:Class"``; README "A component of your
-own"), the composer hands that stage to :meth:`ClosedLoop.user_stage`
-(telesurg.engine.hooks), which calls the component with tuples of the run's
+(``controller.law = "package.module:Class"``; docs/tutorials/own-law.md), the composer hands that stage
+to :meth:`ClosedLoop.user_stage` (telesurg.engine.hooks), which calls the component with tuples of the run's
 values and writes its result back; the rest are the built-in kernels.
 """
 
@@ -42,7 +41,26 @@ class Diverged(RuntimeError):
 
 
 class ComponentContext:
-    """What a user's own component is constructed with: ``Class(params, context)``."""
+    """What a user's own component is constructed with: ``Class(params, context)``.
+
+    docs/tutorials/own-law.md. The component's own parameters come as ``params`` (its kind's
+    ``custom`` table, ``[controller.custom]`` say, as a dict); this is the rest of what it may know.
+
+    Parameters
+    ----------
+    scenario : telesurg.scenario.Scenario
+        The run's scenario (``context.scenario``).
+    role : str
+        Which component it is: "master" or "slave" (a controller), "forward" or "backward" (a
+        channel direction), "tissue" or "operator" (``context.role``).
+
+    Attributes
+    ----------
+    timestep : float
+        The physics step dt, s.
+    side : telesurg.control.base.SideContext or None
+        A controller's side (its arm, gravity, delays); None for the other roles.
+    """
 
     def __init__(self, scenario, role: str) -> None:
         self.scenario = scenario
@@ -99,7 +117,7 @@ def _custom(scenario, key: str, path: str, params, role: str, sizes=None):
         component = cls(dict(params), ComponentContext(scenario, role))
     except Exception as exc:
         raise ComponentError(f"{key} = {shown(path)}: {cls.__name__}(params, context) raised "
-                             f"{type(exc).__name__}: {shown(str(exc))} (README \"A component of your own\")") from exc
+                             f"{type(exc).__name__}: {shown(str(exc))} (docs/tutorials/own-law.md)") from exc
     return NamedComponent(key, path, component, sizes)
 
 
@@ -117,6 +135,7 @@ class BuiltinLaw:
 
     @property
     def theta_hat(self) -> tuple[float, ...] | None:
+        """The side's theta_hat as the composer keeps it, or None for a law that logs none."""
         U, port = self._loop.U, self._loop.ports[self._side]
         count = int(U[port + L.SIDE_NTHETA])
         if not count:
@@ -210,6 +229,7 @@ class ClosedLoop:
             raise error
 
     def close(self) -> None:
+        """Forget the loop in telesurg.engine.hooks (the composer's calls no longer reach it)."""
         hooks.OWNERS.pop(id(self.U), None)
 
     def __call__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
@@ -335,6 +355,7 @@ class PythonRun(BufferRun):
         super().__init__(scenario, loop.packs, plant, data, loop.U, _Image(loop.U, loop.buffer))
 
     def advance(self, steps: int) -> None:
+        """Step up to ``steps`` physics steps, stopping early when the run stops or reaches its end."""
         step, model, data = self.loop.step, self.model, self.data
         for _ in range(steps):
             if not self.running or self.steps_done >= self.scenario.steps:
@@ -342,10 +363,12 @@ class PythonRun(BufferRun):
             step(model, data)
 
     def final_sample(self) -> None:
+        """Sample the state at t = duration (step n) without integrating it, if still running."""
         if self.running:
             self.loop.sample_final(self.model, self.data)
 
     def close(self) -> None:
+        """Release the loop (:meth:`ClosedLoop.close`)."""
         self.loop.close()
 
 

@@ -39,6 +39,7 @@ class BufferRun:
 
     @property
     def running(self) -> bool:
+        """Whether the run may step on: not diverged or failed (one at its end still is), its buffer intact."""
         return self.U[L.H_STATUS] == L.RUNNING and self.U[L.H_MAGIC] == L.MAGIC
 
     def drain(self) -> tuple[list[list[float]], list[tuple[float, bool]]]:
@@ -97,6 +98,10 @@ class BufferRun:
         return np.concatenate(parts)
 
     def channel_states(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """Each direction's final channel state (forward, backward), for summary.json's packet counters.
+
+        None for a channel of the user's own.
+        """
         if self.packs.forward is None:
             return None
         return (self._block("s_forward", len(self.packs.forward.state)),

@@ -12,7 +12,7 @@ is in the buffer ``U`` (layout in telesurg.layout). It
   taken (``mujoco.rollout`` does not reset userdata between rollouts);
 - is inert once the run has diverged, failed or ended.
 
-:func:`sample_step` is the order of the README's "Discrete-time semantics":
+:func:`sample_step` is the order of the docs/concepts/closed-loop.md:
 
     1. q, q' of both arms; their tips' positions and velocities
     2. F_h(k) from the operator, F_e(k) from the tissue
@@ -166,6 +166,7 @@ def reinitialise(U):
 
 @kernel
 def diverge(U, reason, t):
+    """Mark the run diverged at sim time t (s) for the REASON_* code ``reason``: it stops stepping."""
     U[H_STATUS] = DIVERGED
     U[H_REASON] = float(reason)
     U[H_DIVERGED_T] = t
@@ -190,6 +191,7 @@ def control_call(U, time, qpos, qvel, ctrl, xfrc, xpos, xquat, xmat, xaxis, xanc
 
 @kernel
 def push_event(U, t, kind):
+    """Record a contact event (t in s; ``kind`` 1.0 made, 0.0 lost) in the event ring; dropped when full."""
     n = int(U[H_EVENT_COUNT])
     if n < int(U[H_EVENT_CAP]):
         e = int(U[H_EVENTS]) + n * EVENT_WIDTH
@@ -212,6 +214,10 @@ def silence(U, ctrl, xfrc, master, slave):
 
 @kernel
 def sense(U, side, qpos, qvel, xaxis, xanchor, site_xpos):
+    """One side's q, q' (rad, rad/s; m, m/s for a slide), tip and tip velocity (m, m/s) into its port.
+
+    From the step's MjData (telesurg.arms.kernels.sense), before any model runs.
+    """
     arm.sense(U, int(U[side + SIDE_ARM]), U, int(U[side + SIDE_WORK]), qpos, qvel, xaxis, xanchor, site_xpos,
               U, int(U[side + SIDE_Q]), int(U[side + SIDE_DQ]), int(U[side + SIDE_TIP]), int(U[side + SIDE_TIPV]))
 

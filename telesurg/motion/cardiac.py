@@ -23,6 +23,11 @@ SERIES = 6  # then c (N_CARDIAC), phi (N_CARDIAC), r (N_RESPIRATION), psi (N_RES
 
 
 def pack(tissue) -> list[float]:
+    """The motion's parameters from the ``[tissue]`` table (MODELS.md section 4, ``cardiac``).
+
+    [A_a (N), A_s (m), f_c, f_r (Hz), the counts of c and r, c, phi (rad), r, psi (rad)], the
+    phases zeros when not given.
+    """
     c, r = tissue.cardiac_harmonics, tissue.respiration_harmonics
     phi = tissue.cardiac_phases or (0.0,) * len(c)
     psi = tissue.respiration_phases or (0.0,) * len(r)
@@ -57,6 +62,11 @@ def waveform(P, p, t):
 
 @kernel
 def motion(P, p, t):
+    """(a(t) (N), w_s(t) (m), w_s'(t) (m/s)) at time t (s): heartbeat plus respiration.
+
+    a = A_a w(t), w_s = A_s w(t), w_s' = A_s w'(t) with w(t) the two harmonic series of
+    :func:`waveform` (MODELS.md section 4, ``cardiac``).
+    """
     w, rate = waveform(P, p, t)
     amplitude = P[p + SURFACE_AMPLITUDE]
     return P[p + ACTIVE_AMPLITUDE] * w, amplitude * w, amplitude * rate

@@ -6,5 +6,5 @@
 - :mod:`~telesurg.network.plan`: a direction's kernel parameters and state.
 
 A user's own network is ``channel.model = "package.module:ClassName"`` (python
-engine only): see README "A component of your own".
+engine only): see docs/tutorials/own-law.md.
 """

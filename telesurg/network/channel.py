@@ -51,10 +51,16 @@ def counters(width: int) -> int:
 
 
 def state_size(buckets: int, capacity: int, width: int) -> int:
+    """Doubles in a direction's state: the counters and the held payload, two per bucket, the payload ring.
+
+    ``buckets`` the bucket ring's length R, ``capacity`` the payloads the ring holds, ``width`` the
+    doubles per payload.
+    """
     return counters(width) + 2 * buckets + capacity * width
 
 
 def initial_state(buckets: int, capacity: int, width: int) -> list[float]:
+    """A direction's state at t = 0: nothing held (held step -1), no packet counted, every bucket empty (-1)."""
     state = [0.0] * state_size(buckets, capacity, width)
     state[HELD_STEP] = -1.0
     state[HELD_AT] = -1.0

@@ -47,6 +47,16 @@ def _probability(name: str, doc: str, default: float) -> Any:
 
 @dataclass(frozen=True)
 class ChannelConfig:
+    """The ``[channel]`` table: each direction's packet stream (MODELS.md section 2).
+
+    Base delays T_f, T_b, the send period, a sinusoidal delay profile and the playout delay are in
+    s (whole steps where stated); ``jitter`` with ``jitter_scale`` w (s) and ``pareto_shape``;
+    ``loss`` ("bernoulli" with ``loss_rate``, or "gilbert_elliott" with its four probabilities);
+    trace files of one-way delays in ms, embedded at load as ``*_trace_ms``; a ``seed``; a
+    ``preset`` that fills what is not set; ``model`` "packets" or a user's own
+    ("package.module:Class", with its ``custom`` table).
+    """
+
     model: str = spec("packets", doc='"packets" (MODELS.md section 2) or "package.module:Class" (python engine)')
     preset: Preset = spec("none", doc="fills base delays, jitter and loss not set here")
     forward_delay: float = spec(0.1, "s", ge=0.0, le=1e4, doc="master to slave base delay, T_f")
@@ -76,6 +86,10 @@ class ChannelConfig:
     custom: Mapping[str, Any] = spec({}, doc="[channel.custom]: parameters of an imported network model")
 
     def trace_ms(self, direction: str) -> tuple[float, ...]:
+        """A direction's embedded trace: one-way delays in ms, one per packet in send order, NaN for lost.
+
+        ``direction`` is "forward" or "backward"; the tuple is empty when that direction has no trace.
+        """
         return getattr(self, f"{direction}_trace_ms")
 
     @property

@@ -33,6 +33,11 @@ def streams(seed: int, direction: str) -> tuple[np.random.Generator, np.random.G
 
 
 def jitter_draws(config: ChannelConfig, rng: np.random.Generator, n: int) -> np.ndarray:
+    """J for n packets (s), drawn from ``rng`` (the direction's jitter stream): MODELS.md section 2, "Delay".
+
+    "uniform" U(-w, w), "normal" N(0, w^2), "exponential" of mean w, "pareto" (Lomax)
+    w ((1 - U)^(-1/shape) - 1), "none" zeros; w = ``jitter_scale``.
+    """
     w = config.jitter_scale
     kind = config.jitter
     if kind == "uniform":

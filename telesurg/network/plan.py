@@ -21,6 +21,7 @@ class DirectionPlan:
 
 
 def whole_steps(seconds: float, dt: float) -> int:
+    """``round(seconds / dt)``: a duration (s) in whole physics steps of dt (s), rounded half to even."""
     return round(seconds / dt)
 
 

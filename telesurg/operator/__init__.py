@@ -50,6 +50,12 @@ def spatial(values, dim: int) -> list[float]:
 
 
 def pack(operator, timestep: float, dim: int = 2) -> Packed:
+    """The operator's parameters and initial state, from the ``[operator]`` table.
+
+    Parameters [K_h (N/m), B_h (N s/m), M_h / dt (kg/s), the intent's CODE, dim, the intent's own
+    (its ``pack``)]; state: STATE zeros (the home x_home and the last velocity are taken at step 0).
+    ``timestep`` is dt (s) and ``dim`` the master tip's task dimension (2 or 3).
+    """
     intent = INTENTS[operator.intent]
     params = [operator.stiffness, operator.damping, operator.mass / timestep, float(intent.CODE), float(dim),
               *intent.pack(operator, dim)]

@@ -18,6 +18,12 @@ ROWS = 1  # then COUNT rows of (t, the offset's dim components)
 
 
 def pack(operator, dim: int = 2) -> list[float]:
+    """The intent's parameters [count, then each row's t (s) and offset (dim components, m)].
+
+    A 7-column row gives its first three offsets; its last three are the handle's orientation
+    (telesurg.control.task.hand_torque). Two components are (horizontal, vertical) in a 3-D task
+    space (telesurg.operator.spatial).
+    """
     from telesurg.operator import spatial
 
     # a 7-column row's last three are the handle's orientation (telesurg.control.task.hand_torque)
@@ -56,6 +62,11 @@ def target(P, p, t, dim, S, out):
 
 @kernel
 def intent(P, p, t, kh, dim, S, out):
+    """F* = K_h (x_d(t) - x_home) (N) into S[out:out+dim], ``kh`` being K_h (N/m).
+
+    x_d the minimum-jerk path through the waypoints (:func:`target`): MODELS.md section 5,
+    ``waypoints`` (Flash and Hogan 1985).
+    """
     target(P, p, t, dim, S, out)
     for i in range(dim):
         S[out + i] = kh * S[out + i]

@@ -10,6 +10,7 @@ from telesurg.outputs import fail
 
 
 def add_parsers(sub) -> None:
+    """Add ``telesurg sweep`` and ``telesurg sweep-report`` to the CLI's subcommand parsers ``sub``."""
     sweep = sub.add_parser("sweep", help="run a sweep spec on every core (or Ray): results table and figures",
                            description="Expand a sweep spec (grid, random, repeats over scenario keys), run "
                                        "every run not yet in DIR, write DIR/results.parquet and .csv and the "
@@ -38,6 +39,11 @@ _fail = fail
 
 
 def sweep_command(args: argparse.Namespace) -> int:
+    """``telesurg sweep SPEC``: expand the spec, run what is not done into ``--out``, write the tables and figures.
+
+    Returns the exit status: 0 done, 1 the sweep failed, 2 a bad spec or option, 128 + the signal's
+    number when interrupted (its finished runs kept, to resume).
+    """
     from telesurg.outputs import OutputError, exit_status, signal_name, signals_raise
     from telesurg.sweep import SweepError, load_sweep, run_sweep
     from telesurg.sweep.spec import spec_path
@@ -90,6 +96,11 @@ def sweep_line(outcome) -> str:
 
 
 def report_command(args: argparse.Namespace) -> int:
+    """``telesurg sweep-report DIR``: the figures and league table of a sweep's results folder.
+
+    Returns the exit status: 0 done, 2 not a sweep's folder or a bad ``--metric``, 130 when
+    interrupted.
+    """
     from telesurg.outputs import signals_raise
     from telesurg.sweep.report import draw
 

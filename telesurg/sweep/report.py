@@ -52,6 +52,8 @@ BOUNDARY_POINTS = 240
 
 @dataclass
 class SweepReport:
+    """What :func:`draw` wrote: the figures, sweep_report.md, and the league table's markdown (or None)."""
+
     figures: list[Path]
     markdown: Path
     league: str | None
@@ -95,6 +97,7 @@ def derived_definition(metric: str, columns: dict) -> str | None:
 
 
 def numeric(values: np.ndarray) -> np.ndarray:
+    """A column's values as float64, None as NaN (a float column as it is)."""
     if values.dtype.kind == "f":
         return values
     return np.asarray([np.nan if v is None else float(v) for v in values], dtype=float)
@@ -291,6 +294,11 @@ def _panels(values: np.ndarray) -> list[float]:
 
 
 def draw(directory: str | Path, metric: str = "sync_rms", fmt: str = "png") -> SweepReport:
+    """Draw a sweep's figures and sweep_report.md from its folder alone (the module docstring's choice).
+
+    ``metric`` is a column of the results (default ``sync_rms``), ``fmt`` the figures' format
+    ("png", "svg" or "pdf"); a ValueError names a metric that is not a column.
+    """
     import matplotlib
 
     matplotlib.use("Agg")

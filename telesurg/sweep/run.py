@@ -44,6 +44,32 @@ RUNS = "runs"
 
 @dataclass
 class SweepOutcome:
+    """What :func:`run_sweep` did: the runs made now, skipped and failed, and the tables written.
+
+    Parameters
+    ----------
+    out_dir : pathlib.Path
+        The sweep's results folder.
+    total : int
+        The sweep's runs.
+    skipped : int
+        Runs already in the folder's journal, not run again.
+    ran : int, default 0
+        Runs made now.
+    failed : int, default 0
+        Runs made now whose status is not "ok".
+    failed_in_all : int, default 0
+        Runs of the whole table whose status is not "ok", earlier ones included.
+    wall_seconds : float, default 0.0
+        Wall-clock time of this invocation, s.
+    sim_seconds : float, default 0.0
+        Simulated time of the runs made now, s.
+    tables : tuple of pathlib.Path, optional
+        The results tables written (results.parquet, results.csv).
+    interrupted : BaseException, optional
+        The KeyboardInterrupt that stopped the sweep, when one did.
+    """
+
     out_dir: Path
     total: int
     skipped: int  # already in the journal
@@ -57,6 +83,13 @@ class SweepOutcome:
 
     @property
     def real_time_factor(self) -> float:
+        """Simulated seconds per wall second over the runs made now (0 before any wall time).
+
+        Returns
+        -------
+        float
+            ``sim_seconds / wall_seconds``, dimensionless.
+        """
         return self.sim_seconds / self.wall_seconds if self.wall_seconds > 0 else 0.0
 
 
@@ -352,11 +385,33 @@ def run_sweep(sweep: Sweep, out_dir: str | Path, *, jobs: int | None = None, ray
               progress: bool | None = None, spec_text: str | None = None) -> SweepOutcome:
     """Run every run of the sweep not yet in its folder's parts; write the tables.
 
-    Args:
-        ray: False for local cores; None or "" for a local Ray instance; an address for a cluster.
-
     A KeyboardInterrupt (SIGINT, or the CLI's SIGTERM handler) lets the runs in flight finish,
     writes the tables of every finished run, and is re-raised; ``outcome.interrupted`` is set.
+
+    Parameters
+    ----------
+    sweep : telesurg.sweep.spec.Sweep
+        The expanded sweep.
+    out_dir : str or pathlib.Path
+        Its results folder: new, empty, or one this very spec wrote (resumed).
+    jobs : int, optional
+        Runs at once on local cores (default: every core this process may use).
+    ray : bool, str or None, default False
+        False for local cores; None or "" for a local Ray instance; an address for a cluster.
+    progress : bool, optional
+        A bar over the runs on stderr (None: when stderr is a terminal).
+    spec_text : str, optional
+        The spec as given, copied into the folder as sweep.toml.
+
+    Returns
+    -------
+    SweepOutcome
+        The runs made, skipped and failed, and the tables written.
+
+    Raises
+    ------
+    SweepError
+        ``out_dir`` holds another sweep's results or other files.
     """
     from telesurg.batch import default_threads
 

@@ -68,6 +68,24 @@ class SweepError(ConfigError):
 
 @dataclass(frozen=True)
 class Axis:
+    """One axis of a sweep: a column of the results, the scenario keys it sets, and its values.
+
+    Parameters
+    ----------
+    name : str
+        The column in the results table (the key itself for a single-key axis).
+    keys : tuple of str
+        The scenario keys it sets (a linked axis sets several to each value; a cases axis, every key
+        any case sets).
+    values : tuple
+        A grid axis's values (a cases axis: the cases' names), or a random axis's drawn value for
+        each random point.
+    kind : {"grid", "random"}
+        Whether it is crossed as a grid axis or drawn per random point.
+    cases : Mapping of str to Mapping, optional
+        A cases axis's cases: each name's own (key, value) table.
+    """
+
     name: str  # the column in the results table
     keys: tuple[str, ...]  # the scenario keys it sets
     values: tuple[Any, ...]  # grid: the values; random: drawn values per random point
@@ -75,7 +93,19 @@ class Axis:
     cases: Mapping[str, Mapping[str, Any]] | None = None  # a cases axis: each value's own keys
 
     def assignments(self, value: Any) -> list[tuple[str, Any]]:
-        """The (key, value) pairs this axis sets for one of its values."""
+        """The (key, value) pairs this axis sets for one of its values.
+
+        Parameters
+        ----------
+        value : object
+            One of :attr:`values` (a cases axis: a case's name).
+
+        Returns
+        -------
+        list of tuple
+            (scenario key, value) pairs: the case's own table, else each of :attr:`keys` set to
+            ``value``.
+        """
         if self.cases is not None:
             return list(self.cases[value].items())
         return [(key, value) for key in self.keys]
@@ -83,7 +113,21 @@ class Axis:
 
 @dataclass(frozen=True)
 class Run:
-    """One run of a sweep: its place, axis values, seed, scenario and key."""
+    """One run of a sweep: its place, axis values, seed, scenario and key.
+
+    Parameters
+    ----------
+    values : dict of str to object
+        Its value on every axis, by axis name (a cases axis: the case's name).
+    seed : int or None
+        Its ``channel.seed`` when the sweep repeats (``repeats > 1``), else None.
+    scenario : telesurg.scenario.Scenario
+        Its validated scenario.
+    key : str
+        What identifies it in a results folder (:data:`KEY_DEFINITION`).
+    index : int, default 0
+        Its place in the sweep's order.
+    """
 
     values: dict[str, Any]
     seed: int | None
@@ -118,7 +162,30 @@ class Sweep:
     Run i is grid point ``i // (n_random * repeats)`` (the grid's last axis varying fastest),
     random point ``(i // repeats) % n_random`` and repeat ``i % repeats``. Its scenario is made
     when asked for (:meth:`scenario`), from the base scenario with only the run's keys set
-    (telesurg.scenario.replace_keys).
+    (telesurg.scenario.replace_keys). Made by :func:`load_sweep`.
+
+    Parameters
+    ----------
+    path : pathlib.Path or None
+        The spec file, or None for a spec given as data.
+    base : str
+        The spec's ``base``: a named scenario or a scenario file.
+    logs : {"none", "failed", "all"}
+        Which runs keep their run.mcap: none (summaries only), the failed ones, or all.
+    repeats : int
+        Runs per grid and random point, ``channel.seed`` = 0 .. repeats - 1.
+    axes : tuple of Axis
+        The grid axes, then the random ones.
+    base_data : dict
+        The base scenario's TOML data with ``[set]`` applied.
+    base_scenario : telesurg.scenario.Scenario
+        That data, validated.
+    n_random : int, default 1
+        The random points (``random.n``; 1 without a ``[random]`` table).
+    kept : frozenset of str, optional
+        The ``channel`` keys ``[set]`` gave, which an axis setting ``channel.preset`` keeps.
+    keys : tuple of str, optional
+        Every run's key, in order (:data:`KEY_DEFINITION`; :func:`load_sweep` sets them).
     """
 
     path: Path | None
@@ -134,42 +201,126 @@ class Sweep:
 
     @property
     def grid(self) -> tuple[Axis, ...]:
+        """The grid axes, in the spec's order (the last varying fastest).
+
+        Returns
+        -------
+        tuple of Axis
+            The axes whose kind is "grid".
+        """
         return tuple(a for a in self.axes if a.kind == "grid")
 
     @property
     def random_axes(self) -> tuple[Axis, ...]:
+        """The random axes, each holding one drawn value per random point.
+
+        Returns
+        -------
+        tuple of Axis
+            The axes whose kind is "random".
+        """
         return tuple(a for a in self.axes if a.kind == "random")
 
     @property
     def grid_shape(self) -> tuple[int, ...]:
+        """How many values each grid axis has.
+
+        Returns
+        -------
+        tuple of int
+            One length per grid axis (empty without a grid).
+        """
         return tuple(len(a.values) for a in self.grid)
 
     @property
     def total(self) -> int:
+        """How many runs the sweep has: grid points x random points x repeats.
+
+        Returns
+        -------
+        int
+            The number of runs.
+        """
         return math.prod(self.grid_shape) * self.n_random * self.repeats
 
     @property
     def runs(self) -> Runs:
+        """Every run, in order, each made when indexed (its scenario built then).
+
+        Returns
+        -------
+        Runs
+            A sequence of :class:`Run` of length :attr:`total`.
+        """
         return Runs(self)
 
     def place(self, i: int) -> tuple[tuple[int, ...], int, int]:
-        """(index of each grid axis's value, random point, repeat) of run i."""
+        """(index of each grid axis's value, random point, repeat) of run i.
+
+        Parameters
+        ----------
+        i : int
+            The run's place, 0 <= i < :attr:`total`.
+
+        Returns
+        -------
+        grid : tuple of int
+            The index of its value on each grid axis (empty without a grid).
+        random : int
+            Its random point.
+        repeat : int
+            Its repeat.
+        """
         point, repeat = divmod(i, self.repeats)
         g, r = divmod(point, self.n_random)
         return tuple(int(k) for k in np.unravel_index(g, self.grid_shape)) if self.grid else (), r, repeat
 
     def seed(self, i: int) -> int | None:
+        """Run i's ``channel.seed``: its repeat, when the sweep repeats.
+
+        Parameters
+        ----------
+        i : int
+            The run's place.
+
+        Returns
+        -------
+        int or None
+            ``i % repeats`` when ``repeats > 1``, else None (the base's seed stands).
+        """
         return i % self.repeats if self.repeats > 1 else None
 
     def values(self, i: int) -> dict[str, Any]:
-        """Run i's value on every axis (a cases axis: the case's name)."""
+        """Run i's value on every axis (a cases axis: the case's name).
+
+        Parameters
+        ----------
+        i : int
+            The run's place.
+
+        Returns
+        -------
+        dict of str to object
+            Axis name to value, grid axes first.
+        """
         grid, r, _ = self.place(i)
         out = {a.name: a.values[k] for a, k in zip(self.grid, grid)}
         out.update({a.name: a.values[r] for a in self.random_axes})
         return out
 
     def assigned(self, i: int) -> dict[str, tuple[str, Any]]:
-        """The scenario keys run i sets: key -> (the axis that sets it, the value)."""
+        """The scenario keys run i sets: key -> (the axis that sets it, the value).
+
+        Parameters
+        ----------
+        i : int
+            The run's place.
+
+        Returns
+        -------
+        dict of str to tuple
+            Scenario key to (where it comes from: "grid NAME", "random NAME" or "repeats", value).
+        """
         grid, r, repeat = self.place(i)
         assigned: dict[str, tuple[str, Any]] = {}
         for axis, k in zip(self.grid, grid):
@@ -182,7 +333,26 @@ class Sweep:
         return assigned
 
     def scenario(self, i: int, check: bool = True) -> Scenario:
-        """Run i's scenario, validated (``check=False``: built again, once validated)."""
+        """Run i's scenario, validated (``check=False``: built again, once validated).
+
+        Parameters
+        ----------
+        i : int
+            The run's place.
+        check : bool, default True
+            Run the checks that span keys (False: the run was validated before, by
+            :func:`load_sweep`).
+
+        Returns
+        -------
+        telesurg.scenario.Scenario
+            The base scenario with the run's keys set.
+
+        Raises
+        ------
+        SweepError
+            The scenario is refused; the message names the axes and values that set it.
+        """
         assigned = self.assigned(i)
         values = {key: value for key, (_, value) in assigned.items()}
         try:
@@ -195,7 +365,14 @@ class Sweep:
             raise SweepError(f"{where}: {exc}") from None
 
     def columns(self) -> dict[str, list]:
-        """The table of run parameters: each run's key, seed and value on every axis, as columns."""
+        """The table of run parameters: each run's key, seed and value on every axis, as columns.
+
+        Returns
+        -------
+        dict of str to list
+            ``run`` (the keys), ``seed`` (None per run without repeats), then each axis by name; a
+            list of :attr:`total` entries each.
+        """
         n = self.total
         index = np.arange(n)
         point, repeat = np.divmod(index, self.repeats)
@@ -210,13 +387,28 @@ class Sweep:
 
     @property
     def fingerprint(self) -> str:
-        """What makes a results folder this sweep's: its runs' keys and its log policy."""
+        """What makes a results folder this sweep's: its runs' keys and its log policy.
+
+        Returns
+        -------
+        str
+            The hex sha256 of ``logs`` and every run's key, in order.
+        """
         h = hashlib.sha256(self.logs.encode())
         for key in self.keys:
             h.update(key.encode())
         return h.hexdigest()
 
     def describe(self) -> dict:
+        """The sweep as JSON-ready data (the results folder's sweep.json).
+
+        Returns
+        -------
+        dict
+            ``base``, ``logs``, ``repeats``, ``fingerprint``, ``runs`` (the total), ``key`` (how a
+            run's key is made), ``axes`` (name, keys, kind, and a grid axis's values) and
+            ``base_scenario`` (its resolved JSON).
+        """
         return {"base": self.base, "logs": self.logs, "repeats": self.repeats, "fingerprint": self.fingerprint,
                 "runs": self.total, "key": KEY_DEFINITION,
                 "axes": [{"name": a.name, "keys": list(a.keys), "kind": a.kind,
@@ -274,7 +466,26 @@ def _is_distribution(value: Any) -> bool:
 
 
 def resolve_base(base: str, spec_dir: Path) -> dict[str, Any]:
-    """The base scenario's TOML data: a file (relative to the spec) or a named scenario."""
+    """The base scenario's TOML data: a file (relative to the spec) or a named scenario.
+
+    Parameters
+    ----------
+    base : str
+        The spec's ``base``: a scenario file (absolute, or relative to ``spec_dir``) or a named
+        scenario.
+    spec_dir : pathlib.Path
+        The spec file's folder.
+
+    Returns
+    -------
+    dict
+        The scenario file's TOML data, trace files embedded.
+
+    Raises
+    ------
+    SweepError
+        No such file or named scenario, or an unreadable one.
+    """
     from telesurg.library import resolve
 
     candidate = Path(base) if Path(base).is_absolute() else spec_dir / base
@@ -287,14 +498,32 @@ def resolve_base(base: str, spec_dir: Path) -> dict[str, Any]:
 
 
 def shipped_specs() -> list[str]:
-    """The names of the sweep specs shipped in scenarios/sweeps/."""
+    """The names of the sweep specs shipped in scenarios/sweeps/.
+
+    Returns
+    -------
+    list of str
+        Their file stems, sorted.
+    """
     from telesurg.library import scenarios_dir
 
     return sorted(p.stem for p in (scenarios_dir() / "sweeps").glob("*.toml"))
 
 
 def spec_path(name_or_path: str) -> Path:
-    """A sweep spec file as given, else a shipped one by name (scenarios/sweeps/NAME.toml)."""
+    """A sweep spec file as given, else a shipped one by name (scenarios/sweeps/NAME.toml).
+
+    Parameters
+    ----------
+    name_or_path : str
+        A spec file (an existing path, anything ending in ``.toml`` or holding a ``/``) or the name
+        of a shipped spec.
+
+    Returns
+    -------
+    pathlib.Path
+        The file; the path as given when no shipped spec has that name (the loader refuses it).
+    """
     from telesurg.library import scenarios_dir
 
     p = Path(name_or_path)
@@ -378,7 +607,32 @@ def load_sweep(path: str | Path | None = None, data: Mapping[str, Any] | None = 
                max_runs: int = DEFAULT_MAX_RUNS, progress: bool = False) -> Sweep:
     """Parse and expand a sweep spec, validating every run's scenario; SweepError in one line.
 
-    ``progress``: a bar over the validation on stderr (about 0.1 ms a run: 10 s for 100,000).
+    The spec's format is the module docstring's. Every run's scenario is built once here, so a
+    sweep that loads runs without a refused key.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path, optional
+        The spec file (read as UTF-8 TOML); its folder is where a ``base`` file is looked for.
+    data : Mapping, optional
+        The spec's TOML data, in place of a file (a ``base`` file then relative to the working
+        folder).
+    max_runs : int, default 100,000
+        Refuse a spec that expands to more runs than this (checked before any value is drawn).
+    progress : bool, default False
+        A bar over the validation on stderr (about 0.1 ms a run: 10 s for 100,000; shown from
+        10,000 points on).
+
+    Returns
+    -------
+    Sweep
+        The expanded sweep, every run's key computed.
+
+    Raises
+    ------
+    SweepError
+        An unreadable or malformed file, an unknown key, a bad axis or distribution, too many runs,
+        two axes setting one key, or a run's scenario refused (the message names the axis and value).
     """
     spec_dir = Path.cwd()
     if data is None:

@@ -72,6 +72,7 @@ class ResultStore:
         self._next = 0
 
     def part_files(self) -> list[Path]:
+        """The Parquet parts written so far (parts/part-NNNNNN.parquet), in order."""
         return sorted(self.parts.glob("part-*.parquet")) if self.parts.is_dir() else []
 
     def finished(self) -> set[str]:
@@ -102,6 +103,7 @@ class ResultStore:
         return out
 
     def add(self, row: dict) -> None:
+        """Keep a finished run's row; write the kept rows as a part once enough are kept or time passed."""
         with self._lock:
             self._rows.append(row)
             due = len(self._rows) >= self.group_rows or time.monotonic() - self._since >= self.flush_seconds
@@ -109,6 +111,7 @@ class ResultStore:
                 self._flush_locked()
 
     def flush(self) -> None:
+        """Write the rows kept so far as a new part (nothing when none are)."""
         with self._lock:
             self._flush_locked()
 

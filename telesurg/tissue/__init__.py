@@ -3,7 +3,7 @@
 Each is written in the kernel form (telesurg.kernel), so both engines run it;
 :mod:`telesurg.tissue.contact` maps the slave tip to each model's deformation.
 A user's own tissue is ``tissue.model = "package.module:ClassName"`` (python
-engine only): see README "A component of your own".
+engine only): see docs/tutorials/own-law.md.
 """
 
 from __future__ import annotations

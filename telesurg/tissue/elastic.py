@@ -14,6 +14,8 @@ CODE = 0
 
 @dataclass(frozen=True)
 class Config:
+    """The ``[tissue.elastic]`` keys (MODELS.md section 3, ``elastic``): ``stiffness`` k (N/m)."""
+
     stiffness: float = spec(100.76, "N/m", gt=0.0, doc="k")
 
 
@@ -21,9 +23,15 @@ STIFFNESS = 0
 
 
 def pack(config: Config, tissue, dt: float) -> Packed:
+    """The model's parameters [k (N/m)] and its state (none); ``tissue`` and ``dt`` are not used."""
     return Packed([config.stiffness], [])
 
 
 @kernel
 def force(P, p, S, s, delta, rate, a):
+    """F = k delta + a (N): MODELS.md section 3, ``elastic``.
+
+    ``delta`` is the deformation (m), ``rate`` its rate (m/s), ``a`` the active force (N); algebraic
+    (``rate`` unused, no state).
+    """
     return P[p + STIFFNESS] * delta + a

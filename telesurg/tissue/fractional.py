@@ -26,6 +26,12 @@ CODE = 5
 
 @dataclass(frozen=True)
 class Config:
+    """The ``[tissue.fractional]`` keys (MODELS.md section 3, ``fractional``).
+
+    ``stiffness`` k (N/m), ``coefficient`` c (N s^nu/m), ``order`` nu (0 < nu < 1) and ``memory``,
+    the derivative's window (s).
+    """
+
     stiffness: float = spec(100.76, "N/m", ge=0.0, doc="k")
     coefficient: float = spec(30.0, "N s^nu/m", ge=0.0, doc="c")
     order: float = spec(0.3, "", gt=0.0, lt=1.0, doc="nu")
@@ -50,6 +56,11 @@ def weights(order: float, n: int) -> list[float]:
 
 
 def pack(config: Config, tissue, dt: float) -> Packed:
+    """The model's parameters [k (N/m), c (N s^nu/m), dt^-nu, L, w_0 .. w_(L-1)] and state (one axis).
+
+    L = :func:`taps`, the weights :func:`weights`; the state is the ring's write position, then
+    L + 1 zeros (delta(i) = 0 for i < 0). ``dt`` is the timestep (s).
+    """
     n = taps(config, dt)
     params = [config.stiffness, config.coefficient, dt ** -config.order, float(n), *weights(config.order, n)]
     return Packed(params, [0.0] * (n + 2))
@@ -72,4 +83,10 @@ def derivative(P, p, S, s, delta):
 
 @kernel
 def force(P, p, S, s, delta, rate, a):
+    """F = k delta + c D^nu delta + a (N), D^nu the held-tail Grunwald-Letnikov derivative.
+
+    MODELS.md section 3, ``fractional``; :func:`derivative` records delta(k) in the history.
+    ``delta`` is the deformation (m), ``rate`` its rate (m/s), ``a`` the active force (N); ``rate``
+    is not used.
+    """
     return P[p + STIFFNESS] * delta + P[p + COEFFICIENT] * derivative(P, p, S, s, delta) + a
