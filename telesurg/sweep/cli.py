@@ -15,8 +15,10 @@ def add_parsers(sub) -> None:
                            description="Expand a sweep spec (grid, random, repeats over scenario keys), run "
                                        "every run not yet in DIR, write DIR/results.parquet and .csv and the "
                                        "sweep's figures.")
-    sweep.add_argument("spec", help="sweep spec TOML file, or a shipped one by name (delay-gain-map, law-league, "
-                                    "tissue-stiffness)")
+    from telesurg.sweep.spec import shipped_specs
+
+    sweep.add_argument("spec", help="sweep spec TOML file, or a shipped one by name ("
+                                    + ", ".join(shipped_specs()) + ")")
     sweep.add_argument("--out", help="results folder (default: runs/sweeps/<spec name>)")
     sweep.add_argument("--jobs", type=int, default=None, help="runs at once (default: every core)")
     sweep.add_argument("--ray", nargs="?", const="", default=None, metavar="ADDRESS",
