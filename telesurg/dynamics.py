@@ -113,6 +113,30 @@ def regressor_terms(
     return y11, y12, y13, y11, y22
 
 
+@kernel
+def regressor_terms_per_joint(
+    q1: float, q2: float, dq1: float, dq2: float, lam1: float, lam2: float, g_over_l1: float
+) -> tuple[float, float, float, float, float]:
+    """(Y11, Y12, Y13, Y21, Y22) of Y(q, q') theta = M(q) Lambda q' + C(q, q') Lambda q - G(q), with
+    Lambda = diag(lambda_1, lambda_2) (1/s): each joint's own rate (MODELS.md section 1: every gain of a law
+    is one number or one per joint).
+
+    With a = Lambda q' and b = Lambda q: Y11 = Y21 = a1 + a2 (theta1 in M), Y12 = 2 c2 a1 + c2 a2 -
+    s2 q2' b1 - s2 (q1' + q2') b2 - (g/l1) c12, Y13 = a1 - (g/l1) c1, Y22 = c2 a1 + s2 q1' b1 - (g/l1) c12.
+    Equal rates take :func:`regressor_terms` itself, so a scalar lambda keeps its bits.
+    """
+    if lam1 == lam2:
+        return regressor_terms(q1, q2, dq1, dq2, lam1, g_over_l1)
+    c2, s2 = cos(q2), sin(q2)
+    gc12 = g_over_l1 * cos(q1 + q2)
+    a1, a2, b1, b2 = lam1 * dq1, lam2 * dq2, lam1 * q1, lam2 * q2
+    y11 = a1 + a2
+    y12 = 2.0 * c2 * a1 + c2 * a2 - s2 * dq2 * b1 - s2 * (dq1 + dq2) * b2 - gc12
+    y13 = a1 - g_over_l1 * cos(q1)
+    y22 = c2 * a1 + s2 * dq1 * b1 - gc12
+    return y11, y12, y13, y11, y22
+
+
 def regressor(q: ArrayLike, dq: ArrayLike, lam: float, l1: float, g: float) -> Array:
     """Regressor Y(q, q'), shape (2, 3), columns theta1..theta3."""
     q = np.asarray(q, dtype=float)

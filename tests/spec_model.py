@@ -131,8 +131,22 @@ def tip_and_velocity(q: np.ndarray, dq: np.ndarray, l1: float, l2: float) -> tup
     return tip, np.stack([vx, vy], axis=1)
 
 
-def regressor(q, dq, lam: float, l1: float, g: float) -> np.ndarray:
-    """NOTES.md's Y(q, q'), written out row by row."""
+def regressor(q, dq, lam, l1: float, g: float) -> np.ndarray:
+    """NOTES.md's Y(q, q'), written out row by row; ``lam`` one number or one per joint (MODELS.md 1).
+
+    Per joint, Y theta = M Lambda q' + C Lambda q - G with Lambda = diag(lam), built column by column from
+    M = theta1 M1 + theta2 M2 + theta3 M3, C = theta2 C2 and G = theta2 G2 + theta3 G3 (NOTES.md eq. 3).
+    """
+    if np.ndim(lam):
+        q1, q2 = q
+        d1, d2 = dq
+        c2, s2, c1, c12 = math.cos(q2), math.sin(q2), math.cos(q1), math.cos(q1 + q2)
+        gl = g / l1
+        a, b = np.asarray(lam) * np.asarray(dq), np.asarray(lam) * np.asarray(q)
+        m1, m2, m3 = np.array([[1, 1], [1, 1]]), np.array([[2 * c2, c2], [c2, 0]]), np.array([[1, 0], [0, 0]])
+        c_2 = np.array([[-s2 * d2, -s2 * (d1 + d2)], [s2 * d1, 0.0]])
+        g2, g3 = gl * np.array([c12, c12]), gl * np.array([c1, 0.0])
+        return np.stack([m1 @ a, m2 @ a + c_2 @ b - g2, m3 @ a - g3], axis=1)
     q1, q2 = q
     d1, d2 = dq
     c2, s2, c1, c12 = math.cos(q2), math.sin(q2), math.cos(q1), math.cos(q1 + q2)

@@ -103,6 +103,25 @@ def test_regressor_identity(odd_arms):
         np.testing.assert_allclose(lhs, rhs, rtol=1e-12, atol=1e-12)
 
 
+def test_per_joint_regressor_identity(odd_arms):
+    """Y theta = M Lambda q' + C Lambda q - G, Lambda = diag(lambda_1, lambda_2), for any theta (MODELS.md 1:
+    a gain is one number or one per joint); with lambda_1 = lambda_2 it is the scalar form's bits exactly.
+    Tolerance 1e-12: the same sums in another order, on terms of order 100."""
+    rng = np.random.default_rng(14)
+    arm = odd_arms.master
+    for _ in range(50):
+        q, dq = rng.uniform(-3, 3, 2), rng.uniform(-3, 3, 2)
+        theta = rng.uniform(0.1, 3.0, 3)
+        lam, g = rng.uniform(0.5, 20, 2), rng.uniform(0, 12)
+        y11, y12, y13, y21, y22 = dyn.regressor_terms_per_joint(*q, *dq, *lam, g / arm.l1)
+        lhs = np.array([[y11, y12, y13], [y21, y22, 0.0]]) @ theta
+        rhs = (dyn.mass_matrix(q, theta) @ (lam * dq) + dyn.coriolis_matrix(q, dq, theta) @ (lam * q)
+               - dyn.gravity_torque(q, theta, arm.l1, g))
+        np.testing.assert_allclose(lhs, rhs, rtol=1e-12, atol=1e-12)
+        same = dyn.regressor_terms_per_joint(*q, *dq, lam[0], lam[0], g / arm.l1)
+        assert same == dyn.regressor_terms(*q, *dq, lam[0], g / arm.l1)
+
+
 def test_mass_matrix_derivative_minus_twice_coriolis_is_skew():
     rng = np.random.default_rng(5)
     theta = dyn.theta_from_masses(2.3, 4.6, 0.5, 0.5)

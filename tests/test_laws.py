@@ -63,25 +63,31 @@ def compensation(s, log, mode, side):
 
 # -- adaptive ------------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("leakage,channel", [(0.0, CONSTANT), (2.5, CONSTANT), (1.0, RANDOM)],
-                         ids=["paper", "leakage", "leakage-random-channel"])
-def test_adaptive_torques_and_estimates_with_leakage(tmp_path, leakage, channel):
+@pytest.mark.parametrize("leakage,channel,gains", [(0.0, CONSTANT, ()), (2.5, CONSTANT, ()), (1.0, RANDOM, ()),
+                                                   (0.0, CONSTANT, ("controller.lambda=[10.0, 4.0]",
+                                                                    "controller.coupling_gain=[3.0, 6.0]"))],
+                         ids=["paper", "leakage", "leakage-random-channel", "per-joint-lambda-and-K"])
+def test_adaptive_torques_and_estimates_with_leakage(tmp_path, leakage, channel, gains):
     """tau = K (r_j,held - r) - Y theta_hat(k);
-    theta_hat(k+1) = theta_hat(k) + dt (Gamma Y^T r - sigma (theta_hat(k) - theta_hat(0)))."""
-    s, log, _ = logged(tmp_path, "adaptive", f"controller.leakage={leakage}", "slave.q0=[1.0, 0.8]",
+    theta_hat(k+1) = theta_hat(k) + dt (Gamma Y^T r - sigma (theta_hat(k) - theta_hat(0))); with per-joint
+    lambda and K, joint j takes its own (Y = M Lambda q' + C Lambda q - G)."""
+    s, log, _ = logged(tmp_path, "adaptive", f"controller.leakage={leakage}", "slave.q0=[1.0, 0.8]", *gains,
                        channel=channel)
     c, dt, g = s.controller, s.simulation.timestep, s.simulation.gravity
+    lam, gain = np.asarray(c.lambda_), np.asarray(c.coupling_gain)
+    if gains:
+        assert lam.tolist() == [10.0, 4.0] and gain.tolist() == [3.0, 6.0]
     forward, backward = held(s, "adaptive")
     check_channel_fields(s, log, forward, backward)
-    r = {side: log[f"{side}.dq"] + c.lambda_ * log[f"{side}.q"] for side in ("master", "slave")}
+    r = {side: log[f"{side}.dq"] + lam * log[f"{side}.q"] for side in ("master", "slave")}
     theta0 = np.asarray(c.theta_hat0)
     for side, other, d in (("master", "slave", backward), ("slave", "master", forward)):
         q, dq, th, tau = log[f"{side}.q"], log[f"{side}.dq"], log[f"{side}.theta_hat"], log[f"{side}.tau"]
         np.testing.assert_array_equal(th[0], theta0)
         l1 = getattr(s, side).l1
         for k in range(log.t.size):
-            y = regressor(q[k], dq[k], c.lambda_, l1, g)
-            expect = c.coupling_gain * (r[other][d.source()[k]] - r[side][k]) - y @ th[k]
+            y = regressor(q[k], dq[k], lam if gains else c.lambda_, l1, g)
+            expect = gain * (r[other][d.source()[k]] - r[side][k]) - y @ th[k]
             np.testing.assert_allclose(tau[k], expect, rtol=0, atol=ATOL)
             if k + 1 < log.t.size:
                 nxt = th[k] + dt * (c.adaptation_gain * (y.T @ r[side][k]) - leakage * (th[k] - theta0))

@@ -10,7 +10,7 @@ sigma = controller.leakage (0: the paper). Its keys sit at the top of
 ``[controller]`` (lambda, coupling_gain, adaptation_gain, theta_hat0, leakage).
 
 - **planar2**: the paper's three parameters and its closed-form regressor
-  (telesurg.dynamics.regressor_terms), l1 and g known.
+  (telesurg.dynamics.regressor_terms_per_joint), l1 and g known.
 - **any other arm**: the same law with the general Slotine-Li regressor of
   telesurg.arms.chain, 10 parameters per moving body and one armature per
   joint, about a reference q_ref (``controller.reference``: "home", an MJCF
@@ -27,7 +27,7 @@ from __future__ import annotations
 from telesurg.arms import chain
 from telesurg.arms.kernels import PLANAR2
 from telesurg.control.base import Packed, SideContext, per_joint
-from telesurg.dynamics import regressor_terms
+from telesurg.dynamics import regressor_terms_per_joint
 from telesurg.kernel import kernel
 from telesurg.layout import (
     SIDE_ARM,
@@ -89,14 +89,16 @@ def message(U, port):
 
 @kernel
 def planar_torque(U, p, s, q, dq, h, tau, lam, k, g, leak, theta0):
-    """planar2: the paper's three parameters, its closed-form regressor (telesurg.dynamics)."""
+    """planar2: the paper's three parameters, its closed-form regressor (telesurg.dynamics), each joint j
+    with its own lambda_j and K_j (``lam`` and ``k`` are the buffer offsets of the two per-joint lists)."""
     q1, q2, dq1, dq2, h0, h1 = U[q], U[q + 1], U[dq], U[dq + 1], U[h], U[h + 1]
-    r1 = dq1 + lam * q1
-    r2 = dq2 + lam * q2
-    y11, y12, y13, y21, y22 = regressor_terms(q1, q2, dq1, dq2, lam, U[p + G_OVER_L1])
+    lam1, lam2, k1, k2 = U[lam], U[lam + 1], U[k], U[k + 1]
+    r1 = dq1 + lam1 * q1
+    r2 = dq2 + lam2 * q2
+    y11, y12, y13, y21, y22 = regressor_terms_per_joint(q1, q2, dq1, dq2, lam1, lam2, U[p + G_OVER_L1])
     th1, th2, th3 = U[s], U[s + 1], U[s + 2]
-    U[tau] = k * (h0 - r1) - (y11 * th1 + y12 * th2 + y13 * th3)
-    U[tau + 1] = k * (h1 - r2) - (y21 * th1 + y22 * th2)
+    U[tau] = k1 * (h0 - r1) - (y11 * th1 + y12 * th2 + y13 * th3)
+    U[tau + 1] = k2 * (h1 - r2) - (y21 * th1 + y22 * th2)
     U[s] = th1 + g * (y11 * r1 + y21 * r2) - leak * (th1 - U[theta0])
     U[s + 1] = th2 + g * (y12 * r1 + y22 * r2) - leak * (th2 - U[theta0 + 1])
     U[s + 2] = th3 + g * (y13 * r1) - leak * (th3 - U[theta0 + 2])
@@ -113,7 +115,7 @@ def torque(U, port, xpos, xmat):
     g = U[p + STEP_GAIN]
     leak = U[p + STEP_LEAK]
     if U[arm + chain.KIND] == PLANAR2:
-        planar_torque(U, p, s, q, dq, h, tau, U[lam], U[k], g, leak, theta0)
+        planar_torque(U, p, s, q, dq, h, tau, lam, k, g, leak, theta0)
         return
     # Scratch: q'_r, q''_r, r (n each), Y_SL theta_hat (n), Y_SL^T r (p).
     w = int(U[port + SIDE_SCRATCH])
