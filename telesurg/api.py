@@ -1,5 +1,7 @@
 """The Python API: runs, many runs and sweeps from a notebook, as arrays and tables.
 
+::
+
     import telesurg
 
     result = telesurg.run("satellite", controller__law="pd", simulation__duration=5.0)

@@ -7,6 +7,8 @@ MjData from run to run (telesurg.engine.native.RunSlot). Each run is the same as
 running it alone: the same kernels over its own MjData, so its summary and
 log are bit-identical to ``telesurg run``'s (wall times aside).
 
+::
+
     from telesurg.batch import run_many
     summaries = run_many([scenario_a, scenario_b, ...], threads=2)
 

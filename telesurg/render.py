@@ -59,7 +59,7 @@ from telesurg.outputs import OutputError, atomic_path, check_output_file, partia
 DEFAULT_CAMERA = "video"  # the MJCF camera used unless --camera says otherwise
 FREE_CAMERA = "free"  # MuJoCo's free camera, framed by the MJCF's <statistic> and <global>
 FRAMING_ASPECT = 16 / 9  # cameras are framed for this; narrower frames widen fovy to keep the width
-#: MuJoCo (4.0.1) draws an mjGEOM_ARROW of size[2] = |to - from| (mjv_connector) only half that long:
+#: MuJoCo (4.0.1) draws an mjGEOM_ARROW of size[2] = ``|to - from|`` (mjv_connector) only half that long:
 #: shaft to size[2] / 3, head to size[2] / 2. Connectors are stretched by its inverse.
 ARROW_DRAWN_FRACTION = 0.5
 ARROW_WIDTH = 0.01  # m, shaft radius of a long arrow; short ones are thinner (ARROW_MIN_LENGTH..)

@@ -4,7 +4,7 @@
 ``--live`` does and also accepts client publishing (Foxglove WebSocket
 capability ``clientPublish``, JSON) on :data:`COMMAND_TOPIC`. A command sets
 the intent F* of the operator's impedance, whose equations stay in one place
-(:func:`telesurg.operator.impedance_force`):
+(:func:`telesurg.operator.impedance_force`)::
 
     F_h = F* - (K_h (x - x_home) + B_h x' + M_h x''),   F* = K_h (x_target - x_home) + F_cmd
 

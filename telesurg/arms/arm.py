@@ -1,5 +1,7 @@
 """An arm on its own, as arrays: the public API over one arm file (``telesurg.arms.load``).
 
+::
+
     import telesurg.arms
     arm = telesurg.arms.load("panda")           # or "psm", "mtm", "planar2", "path/to/arm.xml"
     arm.n, arm.joint_names

@@ -26,6 +26,8 @@ skew-symmetric: per body, in body coordinates (Niemeyer and Slotine 1991;
 Echeandia and Wensing, "Numerical methods to compute the Coriolis matrix and
 Christoffel symbols for rigid-body systems", JCND 2021, eq. 18),
 
+::
+
     f_b = I_b a_r,b + B(I_b, v_b) v_r,b,   B(I, v) = 1/2 (v x* I - I v x + (I v) xbar*)
         = I_b (a_r,b - 1/2 v_b x v_r,b) + 1/2 (v_b x* I_b v_r,b + v_r,b x* I_b v_b)
 

@@ -1,5 +1,7 @@
 """The paper's adaptive law (NOTES.md, eqs. 6-9 and 13), with sigma-modification leakage (MODELS.md 1).
 
+::
+
     r = q' + lambda q                                                  (eq. 6)
     tau = K (r_held - r) - Y(q, q') theta_hat                          (eq. 9, causal form)
     theta_hat(k+1) = theta_hat(k) + dt (Gamma Y(k)^T r(k) - sigma (theta_hat(k) - theta_hat(0)))

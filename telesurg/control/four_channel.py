@@ -1,13 +1,13 @@
 """Lawrence's four-channel architecture, with local force feedback (MODELS.md 9.4).
 
 Lawrence, IEEE TRA 1993; Hashtrudi-Zaad and Salcudean, IJRR 2001. In velocity-domain operators
-(C = C_v + C_p / s, a PD on position):
+(C = C_v + C_p / s, a PD on position)::
 
     master: Z_m x_m' = F_h + F_cm,  F_cm = -C_m x_m' - C_4 x_s' + C_6 F_h - C_2 F_e
     slave:  Z_s x_s' = F_cs - F_e,  F_cs = -C_s x_s' + C_1 x_m' + C_3 F_h - C_5 F_e
 
 Per joint, at step k, x_i = q_i (as every joint-space law couples them; with the transparent channels only
-x_m - x_s enters), tau_h = J_m^T F_h, tau_e = J_s^T F_e:
+x_m - x_s enters), tau_h = J_m^T F_h, tau_e = J_s^T F_e::
 
     tau_c,m = -(Cm_v q_m' + Cm_p x_m) - (C4_v q_s',held + C4_p x_s,held) + C_6 tau_h - C_2 tau_e,held
     tau_c,s = -(Cs_v q_s' + Cs_p x_s) + (C1_v q_m',held + C1_p x_m,held) + C_3 tau_h,held - C_5 tau_e

@@ -2,13 +2,13 @@
 
 The slave tracks the master's delayed position (as pd) and, while in contact, estimates the tissue as a
 Kelvin-Voigt wall along the contact normal n by recursive least squares with forgetting (Ljung and
-Soderstrom 1983):
+Soderstrom 1983)::
 
     f = -F_e . n = k (z_0 - z) - b z',  z = p_s . n;   phi = [-z, -z', 1], theta = [k, b, k z_0]
     g = P phi / (lambda + phi^T P phi);  theta += g (f - phi^T theta);  P = (P - g phi^T P) / lambda
 
 and sends the model (k, b, z_0, n). The master renders it from its own state at step k, with no delayed
-force in its loop:
+force in its loop::
 
     F_m = (k (z_0 - z_m) - b z_m') n  while z_m = p_m . n < z_0 (and the model is valid), else 0
     tau_m = g_m + J_m^T F_m - B q_m'

@@ -1,5 +1,7 @@
 """PD with passivising dissipation (MODELS.md 1; Lee and Spong, IEEE TRO 2006).
 
+::
+
     tau_i = g_i - K_v (q_i' - q_j',held) - (K_dis + P_eps) q_i' - K_P (q_i - q_j,held)
 
 per joint, on any arm. K_dis defaults to the passivity limit (T_f + T_b)/2 K_P

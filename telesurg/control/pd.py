@@ -1,5 +1,7 @@
 """P+d with gravity compensation (MODELS.md 1; Nuno, Basanez, Ortega, Spong, IJRR 2009).
 
+::
+
     tau_i = g_i + K (q_j,held - q_i) - B q_i'
 
 per joint, on any arm; g_i = G(q_i; theta_g) from the arm's own model

@@ -1,6 +1,6 @@
 """Wave variables per joint (MODELS.md 1; Niemeyer and Slotine 1991, 2004), on any arm.
 
-The channel carries waves, not states; impedance b > 0. At step k, per joint:
+The channel carries waves, not states; impedance b > 0. At step k, per joint::
 
     master:  v_m = wave held from the slave
              tau_c,m = b q_m' - sqrt(2b) v_m         (the channel's push against the master)

@@ -12,7 +12,7 @@ is in the buffer ``U`` (layout in telesurg.layout). It
   taken (``mujoco.rollout`` does not reset userdata between rollouts);
 - is inert once the run has diverged, failed or ended.
 
-:func:`sample_step` is the order of the docs/concepts/closed-loop.md:
+:func:`sample_step` is the order of the docs/concepts/closed-loop.md::
 
     1. q, q' of both arms; their tips' positions and velocities
     2. F_h(k) from the operator, F_e(k) from the tissue

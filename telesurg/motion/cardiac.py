@@ -1,5 +1,7 @@
 """Heartbeat plus respiration (MODELS.md section 4).
 
+::
+
     w(t) = sum_h c_h sin(h 2 pi f_c t + phi_h) + sum_h r_h sin(h 2 pi f_r t + psi_h),  h = 1, 2, ...
     a(t) = active_amplitude w(t),   w_s(t) = surface_amplitude w(t),   w_s' from w' analytically
 

@@ -1,5 +1,7 @@
 """The surgeon at the master (NOTES.md eq. 5; MODELS.md section 5), in kernel form.
 
+::
+
     F_h = F*(t) - (K_h (x - x_home) + B_h x' + M_h x'')
 
 an active intent F* minus a passive impedance about the tip's start x_home,

@@ -1,5 +1,7 @@
 """A sweep spec (TOML), expanded into validated scenarios before anything runs.
 
+::
+
     base = "paper"          # a named scenario, or a scenario file (relative to this spec)
     repeats = 5             # channel.seed = 0..repeats-1 for every point (random channels)
     logs = "failed"         # "none" (summaries only), "failed" or "all"

@@ -1,9 +1,11 @@
 """Fractional (spring-pot) viscoelasticity (paper Table 1; MODELS.md 3).
 
+::
+
     F = k delta + c D^nu delta + a
 
 D^nu is the Grunwald-Letnikov derivative over a window of L = round(memory/dt)
-taps with a held tail, w_0 = 1, w_j = w_{j-1} (1 - (nu + 1)/j):
+taps with a held tail, w_0 = 1, w_j = w_{j-1} (1 - (nu + 1)/j)::
 
     D^nu delta(k) = dt^-nu  sum_{j=0}^{L-1} w_j (delta(k-j) - delta(k-L)),  delta(i) = 0 for i < 0
 

@@ -1,5 +1,7 @@
 """Standard linear solid, the paper's tissue (NOTES.md eq. 2; MODELS.md 3).
 
+::
+
     gamma F' + F = beta delta + alpha delta' + a(t)
 
 Discretised exactly for an input held over the step (zero-order hold):

@@ -1,5 +1,7 @@
 """Spring and damper in series (MODELS.md 3; the standard Maxwell model).
 
+::
+
     tau F' + F = b delta',  tau = b / k;   applied F(k) + a(t_k)
 
 F(k+1) = e^(-dt/tau) F(k) + (1 - e^(-dt/tau)) b delta'(k), the exact update
