@@ -90,14 +90,14 @@ def test_sweep_returns_the_table_run_sweep_writes(tmp_path):
     assert telesurg.sweep(data, tmp_path / "kept").num_rows == 3 and (tmp_path / "kept" / "results.parquet").is_file()
 
 
-def test_the_readme_s_stability_map_example_runs_as_written(tmp_path, monkeypatch):
-    """The README's ten lines of matplotlib, on a smaller grid: it draws the map it says it draws."""
-    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
-    code = re.search(r"<!-- api-example -->\n```python\n(.*?)```", readme, re.S).group(1)
+def test_the_python_guide_s_stability_map_example_runs_as_written(tmp_path, monkeypatch):
+    """docs/guide/python.md's ten lines of matplotlib, on a smaller grid: it draws the map it says it draws."""
+    guide = (Path(__file__).resolve().parent.parent / "docs" / "guide" / "python.md").read_text()
+    code = re.search(r"<!-- api-example -->\n```python\n(.*?)```", guide, re.S).group(1)
     code = code.replace("np.linspace(0.0, 0.4, 21)", "np.linspace(0.0, 0.4, 3)").replace(
         "np.geomspace(10.0, 1000.0, 21)", "np.geomspace(10.0, 1000.0, 3)")
     assert len(code.strip().splitlines()) <= 14
     monkeypatch.chdir(tmp_path)
     os.environ.setdefault("MPLBACKEND", "Agg")
-    exec(compile(code, "README.md", "exec"), {})
+    exec(compile(code, "docs/guide/python.md", "exec"), {})
     assert (tmp_path / "stability_map.png").stat().st_size > 10_000

@@ -164,12 +164,12 @@ def mosaic_leaves(node, where="layout") -> tuple[list[str], list[str]]:
     return first + second, problems + p1 + p2
 
 
-def test_every_layout_the_readme_names_is_shipped():
+def test_every_shipped_layout_is_documented_in_the_foxglove_guide():
     names = {p.name for p in LAYOUTS}
     assert {"foxglove_layout.json", "foxglove_network_layout.json", "foxglove_tissue_layout.json",
             "foxglove_sweep_run_layout.json", "foxglove_operator_layout.json"} <= names
-    readme = (DOCS.parent / "README.md").read_text()
-    assert all(f"docs/{name}" in readme for name in names)
+    guide = (DOCS / "guide" / "foxglove.md").read_text() + (DOCS / "tutorials" / "foxglove-master.md").read_text()
+    assert all(f"../{name}" in guide for name in names)
 
 
 def problems_of(layout: dict) -> list[str]:
