@@ -25,6 +25,7 @@ import mujoco
 from telesurg.batch import run_many
 from telesurg.engine.native import callback
 from telesurg.library import resolve
+from telesurg.provenance import machine_line
 from telesurg.runner import CHUNK, installed, make_run, simulate
 from telesurg.scenario import load_scenario
 
@@ -219,6 +220,7 @@ def main() -> None:
     parser.add_argument("--rss", action="store_true", help="also measure peak RSS of a 3600 s run (~1 min)")
     parser.add_argument("--video", action="store_true", help="also measure video rendering")
     args = parser.parse_args()
+    print(machine_line())
     callback()  # compiled or loaded once, outside every timing
     loop_costs(args.duration, args.trials)
     arm_costs(args.duration, args.trials)

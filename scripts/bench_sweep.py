@@ -31,6 +31,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from telesurg.provenance import machine_line
+
 
 def write_spec(folder: Path, name: str, text: str) -> Path:
     path = folder / f"{name}.toml"
@@ -193,7 +195,7 @@ def main() -> None:
         BASELINE.append(str(Path(args.baseline).resolve()))
     big, long_runs = (20_000, 200) if args.quick else (100_000, 1_000)
     side = int(round(big ** 0.5))
-    print(f"machine: {os.cpu_count()} cores; python {sys.version.split()[0]}; {time.strftime('%Y-%m-%d')}")
+    print(machine_line())
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         short = write_spec(folder, "short", random_spec(5000, 0.05))

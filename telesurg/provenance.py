@@ -42,6 +42,25 @@ def provenance() -> dict[str, str]:
     return out
 
 
+def machine_line() -> str:
+    """One line naming where a benchmark ran: cores, platform, the versions that set its speed, the commit.
+
+    Printed at the top of every benchmark in scripts/, so a measured table carries its machine.
+    """
+    import datetime
+    import os
+
+    p = provenance()
+    try:
+        numba = metadata.version("numba")
+    except metadata.PackageNotFoundError:
+        numba = "not installed"
+    commit = p.get("git_commit", "unknown")[:10] + (" (dirty)" if p.get("git_dirty") == "true" else "")
+    return (f"machine: {os.cpu_count()} cores, {p['platform']}; python {p['python']}, mujoco {p['mujoco']}, "
+            f"numba {numba}, numpy {p['numpy']}; telesurg {p['telesurg']} at {commit}; "
+            f"{datetime.date.today().isoformat()}")
+
+
 def built_git_state() -> dict[str, str]:
     """The commit `pip install .` recorded from its checkout (setup.py), for an installed package."""
     try:
