@@ -79,6 +79,7 @@ def built_site(tmp_path_factory):
     out = tmp_path_factory.mktemp("site")
     for stale in ("gallery", "reference/api", "reference/generated", "_build"):
         shutil.rmtree(DOCS / stale, ignore_errors=True)
+    (DOCS / "sg_execution_times.rst").unlink(missing_ok=True)
     proc = subprocess.run([sys.executable, "-m", "sphinx", "-W", "--keep-going", "-q", "-b", "html",
                            "-d", str(out / "doctrees"), str(DOCS), str(out / "html")],
                           capture_output=True, text=True, timeout=1500, cwd=ROOT)
