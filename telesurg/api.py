@@ -18,6 +18,7 @@ Bad input raises telesurg.config.ConfigError (a ValueError) with the same one li
 
 from __future__ import annotations
 
+import contextlib
 import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -26,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from telesurg.outputs import output_lock
 from telesurg.scenario import Scenario, ScenarioError
 
 
@@ -168,13 +170,17 @@ def run(scenario_or_name: Scenario | str | Path | Mapping[str, Any] = "paper", o
     ------
     telesurg.config.ConfigError
         The scenario or a key is refused (a ValueError, in the CLI's one line).
+    telesurg.outputs.LockError
+        Another telesurg process is writing ``out`` (an OutputError, a ValueError: "OUT is in use by
+        another telesurg process (pid N)"); nothing is written.
     """
     from telesurg.run_outputs import Signals
     from telesurg.runner import simulate
 
     chosen = make_scenario(scenario_or_name, overrides, **keywords)
     signals = Signals()
-    result = simulate(chosen, out, progress=progress, scene=scene and out is not None, signals=signals)
+    with output_lock(out) if out is not None else contextlib.nullcontext():  # one owner per folder
+        result = simulate(chosen, out, progress=progress, scene=scene and out is not None, signals=signals)
     return Result(chosen, result.summary(), signals.t, signals.fields, Path(out) if out is not None else None)
 
 
@@ -288,6 +294,8 @@ def sweep(spec: str | Path | Mapping[str, Any], out: str | Path | None = None, *
     ------
     telesurg.sweep.spec.SweepError
         A bad spec, or a run's scenario refused (a ConfigError; before anything runs).
+    telesurg.outputs.LockError
+        Another telesurg process is writing ``out``; nothing is written.
     """
     from telesurg.sweep.run import sweep_table
 

@@ -13,6 +13,9 @@
 - Stop on SIGINT or SIGTERM by raising once (:func:`signals_raise`), so that
   ``finally`` blocks clean up; later signals are ignored while they do.
 - Keep messages to one short line (:func:`short`, :func:`one_line`).
+- Give every output folder one owner (:func:`output_lock`, :func:`hold_output_lock`): an exclusive
+  ``flock`` on ``FOLDER/.telesurg.lock`` while a command writes there; a second process gets
+  :class:`LockError` (exit 2).
 
 This module imports neither mujoco nor OpenGL: ``render`` uses it before the
 GL backend is chosen.
@@ -21,9 +24,12 @@ GL backend is chosen.
 from __future__ import annotations
 
 import contextlib
+import fcntl
 import os
 import signal
 import tempfile
+import threading
+import time
 from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 
@@ -31,6 +37,7 @@ PARTIAL_SUFFIX = ".partial"  # NAME.partial: a file being written, renamed onto 
 #: Artefacts derived from a run's log that a new run into the same directory makes stale.
 RUN_DERIVED = ("video.mp4", "report", "run.recovered.mcap", "foxglove_layout.json", "foxglove_network_layout.json",
                "foxglove_tissue_layout.json", "foxglove_sweep_run_layout.json", "foxglove_operator_layout.json")
+LOCK_NAME = ".telesurg.lock"  # FOLDER/.telesurg.lock: flock'ed by the process writing FOLDER, holds its pid
 MESSAGE_LIMIT = 1000  # characters: the longest one-line message printed
 VALUE_LIMIT = 80  # characters of a value quoted in a message
 
@@ -200,6 +207,128 @@ def file_state(path: str | Path) -> tuple[int, int, int] | None:
     except OSError:
         return None
     return st.st_ino, st.st_size, st.st_mtime_ns
+
+
+# --- one owner per output folder -----------------------------------------------------------------------
+
+
+class LockError(OutputError):
+    """An output folder another telesurg process is writing: "OUT is in use by another telesurg process
+    (pid N)" (an OutputError, so exit 2 in the CLI)."""
+
+
+class _Held:
+    def __init__(self, fd: int, lock_file: Path) -> None:
+        self.fd, self.lock_file, self.count, self.pid = fd, lock_file, 1, os.getpid()
+
+
+_held: dict[str, _Held] = {}  # realpath of a folder -> the lock this process holds on it
+_held_guard = threading.Lock()
+_scopes: list[contextlib.ExitStack] = []  # command_scope()s open in this process, innermost last
+
+
+def _holder_pid(fd: int) -> str:
+    """The pid the lock file's owner wrote, waiting briefly for a lock just taken ("?" if none)."""
+    for _ in range(20):
+        text = os.pread(fd, 32, 0).decode("ascii", "replace").strip()
+        if text.isdigit():
+            return text
+        time.sleep(0.01)
+    return "?"
+
+
+def _acquire(folder: Path, shown: str) -> _Held:
+    lock_file = folder / LOCK_NAME
+    for _ in range(100):  # only retried when the previous owner removed the file between open and flock
+        try:
+            fd = os.open(lock_file, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC | getattr(os, "O_NOFOLLOW", 0), 0o644)
+        except OSError as exc:
+            raise OutputError(f"{shown}: cannot lock it ({_reason(exc)})") from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            pid = _holder_pid(fd)
+            os.close(fd)
+            raise LockError(f"{shown} is in use by another telesurg process (pid {pid})") from None
+        except OSError as exc:
+            os.close(fd)
+            raise OutputError(f"{shown}: cannot lock it ({_reason(exc)})") from None
+        try:
+            mine, there = os.fstat(fd), os.stat(lock_file, follow_symlinks=False)
+            same = (mine.st_dev, mine.st_ino) == (there.st_dev, there.st_ino)
+        except FileNotFoundError:
+            same = False
+        if same:  # a stale file (its owner was killed: the kernel released its flock) is simply taken over
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+            return _Held(fd, lock_file)
+        os.close(fd)
+    raise LockError(f"{shown} is in use by another telesurg process (pid ?)")
+
+
+def _release(held: _Held) -> None:
+    try:  # remove the file only while it is still this lock's (then another process may take a new one)
+        mine, there = os.fstat(held.fd), os.stat(held.lock_file, follow_symlinks=False)
+        if (mine.st_dev, mine.st_ino) == (there.st_dev, there.st_ino):
+            held.lock_file.unlink()
+    except OSError:
+        pass
+    os.close(held.fd)
+
+
+@contextlib.contextmanager
+def output_lock(directory: str | Path, option: str = "--out") -> Iterator[Path]:
+    """Own the output folder ``directory`` (created if need be) for the block; yield it.
+
+    An exclusive, non-blocking ``flock`` on ``directory/.telesurg.lock``, which holds this process's
+    pid and is removed when the block ends. Another process holding it: :class:`LockError`, "DIR is in
+    use by another telesurg process (pid N)", with DIR as given and nothing written. A lock file left by
+    a killed process is taken over (the kernel released its flock). The lock is re-entrant within a
+    process (``run --video`` renders into the folder its run holds; a sweep's report is drawn in the
+    folder its sweep holds); worker processes and threads never take it. An unusable path:
+    :class:`OutputError` (:func:`make_output_dir`).
+    """
+    folder = make_output_dir(directory, option)
+    key = os.path.realpath(folder)
+    with _held_guard:
+        held = _held.get(key)
+        if held is not None and held.pid == os.getpid():
+            held.count += 1
+        else:
+            held = _held[key] = _acquire(folder, str(directory))
+    try:
+        yield folder
+    finally:
+        with _held_guard:
+            held.count -= 1
+            if held.count == 0:
+                del _held[key]
+                _release(held)
+
+
+@contextlib.contextmanager
+def command_scope() -> Iterator[None]:
+    """Release, when the block ends, every lock :func:`hold_output_lock` took inside it (a CLI command)."""
+    with contextlib.ExitStack() as stack:
+        _scopes.append(stack)
+        try:
+            yield
+        finally:
+            _scopes.remove(stack)
+
+
+def hold_output_lock(directory: str | Path, option: str = "--out") -> Path:
+    """Take :func:`output_lock` on ``directory`` until the innermost :func:`command_scope` ends (outside
+    one: until the process does); the folder. Raises LockError or OutputError as output_lock does."""
+    lock = output_lock(directory, option)
+    if not _scopes:
+        return lock.__enter__()
+    return _scopes[-1].enter_context(lock)
+
+
+def is_lock_file(path: str | Path) -> bool:
+    """Whether ``path`` is an output folder's lock file (for listings that must not count it)."""
+    return Path(path).name == LOCK_NAME
 
 
 # --- signals -------------------------------------------------------------------------------------------

@@ -46,7 +46,7 @@ def sweep_command(args: argparse.Namespace) -> int:
     Returns the exit status: 0 done, 1 the sweep failed, 2 a bad spec or option, 128 + the signal's
     number when interrupted (its finished runs kept, to resume).
     """
-    from telesurg.outputs import OutputError, exit_status, signal_name, signals_raise
+    from telesurg.outputs import OutputError, exit_status, hold_output_lock, signal_name, signals_raise
     from telesurg.sweep import SweepError, load_sweep, run_sweep
     from telesurg.sweep.spec import spec_path
     from telesurg.sweep.table import ResultStore
@@ -65,6 +65,14 @@ def sweep_command(args: argparse.Namespace) -> int:
     except SweepError as exc:
         return _fail(f"error: {exc}", 2)
     out = Path(args.out) if args.out else Path("runs") / "sweeps" / Path(args.spec).stem
+    try:
+        if args.ray is not None:  # before anything is written, the folder and its lock file included
+            from telesurg.sweep.run import connect_ray
+
+            connect_ray(args.ray or None)
+        hold_output_lock(out)  # until the command ends, its figures included
+    except (SweepError, OutputError) as exc:
+        return _fail(f"error: {exc}", 2)
     try:
         with signals_raise():
             outcome = run_sweep(sweep, out, jobs=args.jobs, ray=False if args.ray is None else args.ray,
@@ -103,12 +111,16 @@ def report_command(args: argparse.Namespace) -> int:
     Returns the exit status: 0 done, 2 not a sweep's folder or a bad ``--metric``, 130 when
     interrupted.
     """
-    from telesurg.outputs import signals_raise
+    from telesurg.outputs import OutputError, hold_output_lock, signals_raise
     from telesurg.sweep.report import draw
 
     directory = Path(args.dir)
     if not (directory / "results.parquet").is_file() or not (directory / "sweep.json").is_file():
         return _fail(f"error: {directory}: not a sweep's results folder (no results.parquet and sweep.json)", 2)
+    try:
+        hold_output_lock(directory, "sweep-report")  # it writes the figures into the sweep's folder
+    except OutputError as exc:
+        return _fail(f"error: {exc}", 2)
     try:
         with signals_raise():
             report = draw(directory, args.metric, args.format)

@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from telesurg.config import shown
-from telesurg.outputs import check_output_dir, make_output_dir, short_text, write_text_atomic
+from telesurg.outputs import LOCK_NAME, check_output_dir, make_output_dir, output_lock, short_text, write_text_atomic
 from telesurg.sweep.spec import Sweep, SweepError
 from telesurg.sweep.table import CSV, PARQUET, ResultStore, summary_row, write_tables
 
@@ -105,7 +105,7 @@ def prepare_output(sweep: Sweep, out_dir: str | Path, spec_text: str | None = No
         if theirs != sweep.fingerprint:
             raise SweepError(f"--out {out}: holds the results of another sweep spec; give a new --out "
                              "(or the spec that made it, to resume)")
-    elif out.is_dir() and any(out.iterdir()):
+    elif out.is_dir() and any(p.name != LOCK_NAME for p in out.iterdir()):  # its owner's lock file aside
         raise SweepError(f"--out {out}: exists and is not a sweep's folder; give a new or empty one")
     make_output_dir(out)
     write_text_atomic(described, json.dumps(sweep.describe(), indent=2) + "\n")
@@ -412,11 +412,19 @@ def run_sweep(sweep: Sweep, out_dir: str | Path, *, jobs: int | None = None, ray
     ------
     SweepError
         ``out_dir`` holds another sweep's results or other files.
+    telesurg.outputs.LockError
+        Another process is writing ``out_dir`` (its worker processes and threads never take the lock).
     """
+    if ray is not False:
+        connect_ray(ray or None)  # before anything is written, the folder and its lock file included
+    with output_lock(out_dir):  # one owner per folder; re-entrant for the CLI, which holds it already
+        return _run_sweep(sweep, out_dir, jobs=jobs, ray=ray, progress=progress, spec_text=spec_text)
+
+
+def _run_sweep(sweep: Sweep, out_dir: str | Path, *, jobs: int | None, ray: str | None | bool,
+               progress: bool | None, spec_text: str | None) -> SweepOutcome:
     from telesurg.batch import default_threads
 
-    if ray is not False:
-        connect_ray(ray or None)
     out = prepare_output(sweep, out_dir, spec_text)
     store = ResultStore(out)
     keys = sweep.keys
