@@ -12,8 +12,11 @@ values and writes its result back; the rest are the built-in kernels.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
+import signal
+import threading
 
 import mujoco
 import numpy as np
@@ -73,58 +76,216 @@ class ComponentError(RuntimeError):
     """A user's component failed: the message names its key, its class and the method."""
 
 
+#: Set by :func:`signals_watched`'s handlers when SIGINT or SIGTERM came during a python-engine run: a
+#: KeyboardInterrupt caught in a component's frame is then the signal handler's, not the component's own.
+_SIGNALLED = [False]
+
+
+@contextlib.contextmanager
+def signals_watched():
+    """Note in ``_SIGNALLED`` each SIGINT and SIGTERM, then hand it to the handler that was installed.
+
+    A signal's handler raises its KeyboardInterrupt in whatever frame runs, a user's component's
+    included; a KeyboardInterrupt the component raises itself is the component's failure. Only the
+    main thread gets signals (elsewhere nothing is watched: every KeyboardInterrupt is the component's).
+    A handler the process installs meanwhile (a first signal ignoring the next ones) is left in place.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    _SIGNALLED[0] = False
+    installed = {}
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        handler = signal.getsignal(signum)
+        if callable(handler):
+            def watch(number, frame, handler=handler):
+                _SIGNALLED[0] = True
+                return handler(number, frame)
+
+            installed[signum] = (handler, watch)
+            signal.signal(signum, watch)
+    try:
+        yield
+    finally:
+        for signum, (handler, watch) in installed.items():
+            if signal.getsignal(signum) is watch:
+                signal.signal(signum, handler)
+
+
+def _component_raised(exc: BaseException) -> bool:
+    """Whether ``exc``, caught around a user's code, is the component's failure (not a signal's stop)."""
+    return not (isinstance(exc, KeyboardInterrupt) and (_SIGNALLED[0] or hasattr(exc, "signal_name")))
+
+
+def _detail(exc: BaseException) -> str:
+    """``Type: message`` of an exception, on one line."""
+    try:
+        text = str(exc)
+    except Exception:
+        text = ""
+    if not text:
+        return type(exc).__name__
+    return f"{type(exc).__name__}: {text if text.isprintable() and len(text) <= 200 else shown(text)}"
+
+
+def _shown(value) -> str:
+    try:
+        return shown(value)
+    except Exception:  # a repr raising SystemExit, say
+        return f"<{type(value).__name__}>"
+
+
+#: What a float returned by a component may not be (str("12") would give two floats).
+_NOT_NUMBERS = (str, bytes, bytearray, bool, np.bool_)
+
+
+def _floats(values) -> tuple[float, ...] | None:
+    """``values`` as floats, or None when one is not a real number."""
+    out = []
+    for v in values:
+        if isinstance(v, _NOT_NUMBERS):
+            return None
+        try:
+            out.append(float(v))
+        except (TypeError, ValueError, OverflowError):
+            return None
+    return tuple(out)
+
+
+def _wanted(size: tuple[int, int]) -> str:
+    return ("two floats" if size[0] == size[1] == 2 else f"{size[0]} floats" if size[0] == size[1]
+            else f"at most {size[1]} floats")
+
+
 class NamedComponent:
     """A user's component with its errors named (which key, which class, which method), since a bare
     "TypeError: 'float' object is not iterable" from inside the loop names none of them. Attributes
     (``theta_hat``, ``surface_height``, ...) pass through; each call of a method the loop uses looks
-    the method up afresh (a component may replace its own) and checks the result's size."""
+    the method up afresh (a component may replace its own) and checks the result: its size and that
+    each entry is a real number (``sizes``: method -> (fewest, most) floats, "float" for one number,
+    or ("held", width) for a network's ``(sample, send_step)`` or None). Whatever the component raises,
+    a BaseException included, becomes a :class:`ComponentError`; only a signal's KeyboardInterrupt
+    passes (:func:`signals_watched`)."""
 
-    def __init__(self, key: str, path: str, component, sizes: dict[str, tuple[int, int]] | None = None) -> None:
+    def __init__(self, key: str, path: str, component, sizes: dict | None = None) -> None:
         self._key, self._path, self._component = key, path, component
         self._sizes = sizes or {}
+
+    def _where(self, name: str) -> str:
+        return f"{self._key} = {shown(self._path)}: {type(self._component).__name__}.{name}"
 
     def __getattr__(self, name: str):
         if name in ("_key", "_path", "_component", "_sizes"):  # not set yet (copy, pickle): no recursion
             raise AttributeError(name)
-        value = getattr(self._component, name)
+        try:
+            value = getattr(self._component, name)
+        except AttributeError:
+            raise
+        except BaseException as exc:  # a property that raises
+            if not _component_raised(exc):
+                raise
+            raise ComponentError(f"{self._where(name)} raised {_detail(exc)}") from exc
         if name not in COMPONENT_METHODS[self._key] and name != "surface_height" or not callable(value):
             return value
         return functools.partial(self._call, name)
 
     def _call(self, name: str, *args):
-        where = f"{self._key} = {shown(self._path)}: {name}()"
+        where = self._where(name)
+        size = self._sizes.get(name)
         try:
             result = getattr(self._component, name)(*args)
-        except Exception as exc:
-            raise ComponentError(f"{where} raised {type(exc).__name__}: {shown(str(exc))}") from exc
-        size = self._sizes.get(name)
-        if size is None:
-            return result
-        try:
-            values = tuple(result)  # any iterable of numbers, as before: tuples, lists, arrays, generators
-        except TypeError:
-            values = None
-        if values is None or not size[0] <= len(values) <= size[1]:
-            wanted = ("two floats" if size[0] == size[1] == 2 else f"{size[0]} floats" if size[0] == size[1]
-                      else f"at most {size[1]} floats")
-            raise ComponentError(f"{where} returned {shown(result)}; expected {wanted}")
-        return values
+            if size is None:
+                return result
+            if size == "float" or isinstance(size, tuple) and size[0] == "held":
+                checked = self._checked(name, size, result, args)
+            else:  # any iterable of numbers, as before: tuples, lists, arrays, generators
+                values = None if isinstance(result, (str, bytes, bytearray, dict)) else _iterated(result)
+                values = None if values is None else _floats(values)
+                checked = values if values is not None and size[0] <= len(values) <= size[1] else None
+                if checked is None:
+                    raise ComponentError(f"{where} returned {_shown(result)}; expected {_wanted(size)}")
+        except ComponentError:
+            raise
+        except BaseException as exc:
+            if not _component_raised(exc):
+                raise
+            raise ComponentError(f"{where} raised {_detail(exc)}") from exc
+        return checked
+
+    def _checked(self, name: str, size, result, args):
+        where = self._where(name)
+        if size == "float":
+            value = _floats((result,))
+            if value is None:
+                raise ComponentError(f"{where} returned {_shown(result)}; expected a float")
+            return value[0]
+        width, k = size[1], args[0]
+        if result is None:
+            return None
+        wanted = (f"(sample, send_step) or None, sample {width} floats and send_step an integer step "
+                  f"0 <= send_step <= {k} (the current step)")
+        pair = _iterated(result) if isinstance(result, (tuple, list)) else None
+        if pair is None or len(pair) != 2:
+            raise ComponentError(f"{where} returned {_shown(result)}; expected {wanted}")
+        sample, send_step = pair
+        values = None if isinstance(sample, (str, bytes, bytearray, dict)) else _iterated(sample)
+        values = None if values is None else _floats(values)
+        if values is None or len(values) != width:
+            raise ComponentError(f"{where} returned the sample {_shown(sample)}; expected {wanted}")
+        step = _floats((send_step,))
+        if step is None or not step[0].is_integer() or not 0 <= step[0] <= k:
+            raise ComponentError(f"{where} returned send_step {_shown(send_step)} at step {k}; expected {wanted}")
+        return values, step[0]
 
 
-def _custom(scenario, key: str, path: str, params, role: str, sizes=None):
+def _iterated(result) -> tuple | None:
+    """tuple(result), or None when it is not iterable (what it raises while iterating escapes)."""
+    try:
+        iter(result)
+    except TypeError:
+        return None
+    return tuple(result)
+
+
+class _Unbuilt:
+    """In place of a user's component whose constructor failed (the run fails at its first step)."""
+
+
+def _construct(scenario, key: str, path: str, params, role: str, sizes=None):
     cls = import_component(key, path)
     try:
-        component = cls(dict(params), ComponentContext(scenario, role))
-    except Exception as exc:
+        with signals_watched():
+            component = cls(dict(params), ComponentContext(scenario, role))
+    except BaseException as exc:
+        if not _component_raised(exc):
+            raise
         raise ComponentError(f"{key} = {shown(path)}: {cls.__name__}(params, context) raised "
-                             f"{type(exc).__name__}: {shown(str(exc))} (docs/tutorials/own-law.md)") from exc
+                             f"{_detail(exc)} (docs/tutorials/own-law.md)") from exc
     return NamedComponent(key, path, component, sizes)
 
 
-def _theta_hat(law) -> tuple[float, ...]:
-    """A user's law's theta_hat as floats; () when it has none (a user's may be any sequence)."""
-    theta = getattr(law, "theta_hat", None)
-    return () if theta is None else tuple(float(v) for v in theta)
+def _theta_hat(law, count: int | None = None) -> tuple[float, ...]:
+    """A user's law's theta_hat as floats; () when it has none (a user's may be any sequence).
+
+    ``count``: the number of floats it had when the run started, which it must keep (the composer logs
+    that many); ComponentError when it is not a sequence of real numbers, or changed its length.
+    """
+    theta = getattr(law, "theta_hat", None)  # a property raising: ComponentError (NamedComponent)
+    if theta is None:
+        values = ()
+    else:
+        try:
+            values = None if isinstance(theta, (str, bytes, bytearray, dict)) else _iterated(theta)
+        except BaseException as exc:
+            if not _component_raised(exc):
+                raise
+            raise ComponentError(f"{law._where('theta_hat')} raised {_detail(exc)}") from exc
+        values = None if values is None else _floats(values)
+    if values is None or count is not None and len(values) != count:
+        wanted = "a sequence of floats, or None" if count is None else (
+            f"{count} floats, as when the run started" if count else "None, as when the run started")
+        raise ComponentError(f"{law._where('theta_hat')} is {_shown(theta)}; expected {wanted}")
+    return values
 
 
 class BuiltinLaw:
@@ -158,18 +319,37 @@ class ClosedLoop:
         width = probe.payload
         self.components: dict[tuple[int, int], object] = {}
         self.master = self.slave = None
+        # A constructor that fails fails the run at its first step, so that the run's log and
+        # summary.json say so (the run's other components are then not constructed).
+        unbuilt: list[ComponentError] = []
+
+        def _custom(scenario, key, path, params, role, sizes=None):
+            if not unbuilt:
+                try:
+                    return _construct(scenario, key, path, params, role, sizes)
+                except ComponentError as exc:
+                    unbuilt.append(exc)
+            return NamedComponent(key, path, _Unbuilt(), sizes)
+
         if c.law not in LAWS:
             sizes = {"torque": (n, n), "message": (0, 2 * n)}
             self.master = _custom(scenario, "controller.law", c.law, c.custom, "master", sizes)
             self.slave = _custom(scenario, "controller.law", c.law, c.custom, "slave", sizes)
-            theta = (len(_theta_hat(self.master)), len(_theta_hat(self.slave)))
+            try:
+                theta = (len(_theta_hat(self.master)), len(_theta_hat(self.slave)))
+            except ComponentError as exc:
+                unbuilt.append(exc)
+                theta = (0, 0)
+            self._theta_counts = theta
         else:
             theta = None
         if probe.forward is None:
-            self.forward = _custom(scenario, "channel.model", ch.model, ch.custom, "forward")
-            self.backward = _custom(scenario, "channel.model", ch.model, ch.custom, "backward")
+            held = {"receive": ("held", width), "send": ("held", width)}
+            self.forward = _custom(scenario, "channel.model", ch.model, ch.custom, "forward", held)
+            self.backward = _custom(scenario, "channel.model", ch.model, ch.custom, "backward", held)
         self.tissue = (None if probe.tissue is not None else
-                       _custom(scenario, "tissue.model", t.model, t.custom, "tissue", {"force": (dims[1], dims[1])}))
+                       _custom(scenario, "tissue.model", t.model, t.custom, "tissue",
+                               {"force": (dims[1], dims[1]), "surface_height": "float"}))
         self.operator = (None if probe.operator is not None else
                          _custom(scenario, "operator.model", o.model, o.custom, "operator",
                                  {"force": (dims[0], dims[0])}))
@@ -191,7 +371,7 @@ class ClosedLoop:
         self.width = width
         self.unilateral = packs.unilateral and packs.tissue is not None
         self.calls = 0  # mjcb_control invocations (RK4: several per step)
-        self.error: BaseException | None = None
+        self.error: BaseException | None = unbuilt[0] if unbuilt else None
         self._armed = False
         self._initial: dict[int, list[float]] = {}
         self._bound_to: mujoco.MjData | None = None
@@ -205,6 +385,7 @@ class ClosedLoop:
 
     def step(self, model: mujoco.MjModel, data: mujoco.MjData, _mj_step=mujoco.mj_step) -> None:
         """One physics step with this loop sampling once at its start."""
+        self._raise()  # a component that could not be constructed
         self._armed = True
         _mj_step(model, data)
         if self._armed:
@@ -214,6 +395,7 @@ class ClosedLoop:
 
     def sample_final(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         """Sample step n, the state at t = duration, without integrating it (mj_forward)."""
+        self._raise()
         self.U[L.H_FINAL] = 1.0
         self.U[L.H_CALLS] = 0.0
         self._armed = True
@@ -270,7 +452,7 @@ class ClosedLoop:
         self.U[at:at + n] = values[:n]
 
     def _mirror_theta(self, side: int, law) -> None:
-        theta = _theta_hat(law)
+        theta = _theta_hat(law, self._theta_counts[side])
         if theta:
             self._write(self._port(side, L.SIDE_LAW_S), theta, len(theta))
 
@@ -313,12 +495,18 @@ class ClosedLoop:
         force = self.tissue.force(t, tip, self._vector(self._port(1, L.SIDE_TIPV), dim))
         self._write(int(U[L.H_R_FE]), force, dim)
         # what the drawn tissue follows: the component's surface height, else the tip's height
-        height = float(self.tissue.surface_height(t)) if hasattr(self.tissue, "surface_height") else tip[-1]
+        height = self.tissue.surface_height(t) if hasattr(self.tissue, "surface_height") else tip[-1]
         st = int(U[L.H_S_TISSUE])
         if k == 0:
             U[st + contact.REST] = height  # a user's tissue is drawn about its first height
         U[st + contact.HEIGHT] = height
-        U[int(U[L.H_R_ACTIVE])] = float(getattr(self.tissue, "active", 0.0))
+        active = getattr(self.tissue, "active", 0.0)
+        if isinstance(self.tissue, NamedComponent):
+            checked = _floats((active,))
+            if checked is None:
+                raise ComponentError(f"{self.tissue._where('active')} is {_shown(active)}; expected a float (N)")
+            active = checked[0]
+        U[int(U[L.H_R_ACTIVE])] = float(active)
 
     def _channel(self, stage: int, role: int, k: int) -> None:
         U = self.U
@@ -357,15 +545,17 @@ class PythonRun(BufferRun):
     def advance(self, steps: int) -> None:
         """Step up to ``steps`` physics steps, stopping early when the run stops or reaches its end."""
         step, model, data = self.loop.step, self.model, self.data
-        for _ in range(steps):
-            if not self.running or self.steps_done >= self.scenario.steps:
-                return
-            step(model, data)
+        with signals_watched():
+            for _ in range(steps):
+                if not self.running or self.steps_done >= self.scenario.steps:
+                    return
+                step(model, data)
 
     def final_sample(self) -> None:
         """Sample the state at t = duration (step n) without integrating it, if still running."""
         if self.running:
-            self.loop.sample_final(self.model, self.data)
+            with signals_watched():
+                self.loop.sample_final(self.model, self.data)
 
     def close(self) -> None:
         """Release the loop (:meth:`ClosedLoop.close`)."""
