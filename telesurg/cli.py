@@ -23,9 +23,11 @@ from telesurg.outputs import (
     OutputError,
     check_output_dir,
     check_output_file,
+    command_scope,
     exit_status,
     fail,
     file_state,
+    hold_output_lock,
     one_line,
     remove_stale,
     signal_name,
@@ -56,6 +58,9 @@ def _parser() -> argparse.ArgumentParser:
                      help="also render DIR/video.mp4 from the log (as `telesurg render DIR`)")
     run.add_argument("--from", dest="from_log", metavar="RUN.mcap",
                      help="re-run the exact scenario a log was made with (--set still applies on top)")
+    run.add_argument("--trust-components", action="store_true",
+                     help="--from: import the user components (package.module:Class) the log names, which "
+                          "runs their code; without it such a log is refused (docs/guide/running.md)")
     run.add_argument("--live", action="store_true",
                      help="serve the run over Foxglove's WebSocket protocol on 127.0.0.1 while it goes on")
     run.add_argument("--port", type=int, default=None, help="--live port (default 8765; 0: any free port)")
@@ -159,6 +164,8 @@ def _log_note(out: Path, before: tuple | None = None) -> str:
 def _run_options_error(args: argparse.Namespace) -> str | None:
     if args.from_log and args.scenario:
         return "give a scenario file or --from RUN.mcap, not both"
+    if args.trust_components and not args.from_log:
+        return "--trust-components needs --from (a scenario file's components are imported as written)"
     if args.port is not None and not args.live:
         return "--port needs --live"
     if args.port is not None and not 0 <= args.port <= 65535:
@@ -202,7 +209,8 @@ def _run(args: argparse.Namespace) -> int:
 
             try:
                 source = resolve_log_path(args.from_log)
-                scenario = logged_scenario(source, args.overrides)
+                scenario = logged_scenario(source, args.overrides, to_run=True,
+                                           trust_components=args.trust_components)
             except LogError as exc:
                 return _fail(f"error: --from: {exc}", 2)
             name = (source.parent.name if source.name == "run.mcap" else source.stem) + "-rerun"
@@ -232,7 +240,12 @@ def _run(args: argparse.Namespace) -> int:
         return _fail(f"error: {exc}", 2)
     if args.from_log and (out / "run.mcap").resolve() == source.resolve():
         return _fail(f"error: --out {out}: would overwrite the log given to --from", 2)
+    try:  # one owner per output folder, until the command ends (its --video included)
+        hold_output_lock(out)
+    except OutputError as exc:
+        return _fail(f"error: {exc}", 2)
 
+    from telesurg.engine.python import ComponentError
     from telesurg.runner import Interrupted, LiveViewError, simulate
 
     def notify(line: str) -> None:
@@ -257,6 +270,8 @@ def _run(args: argparse.Namespace) -> int:
         return _fail(f"run interrupted by {signal_name(exc)}{_log_note(out, before)}", exit_status(exc))
     except LiveViewError as exc:
         return _fail(str(exc), 1)
+    except ComponentError as exc:  # a user's component failed: its key, class and method, and the log
+        return _fail(f"error: {exc}{_log_note(out, before)}", 1)
     except BrokenPipeError:
         raise
     except Exception as exc:  # a bug or a broken model: say so in one line, keep the log
@@ -391,6 +406,7 @@ def _reproduce(args: argparse.Namespace) -> int:
     out = Path(args.out)
     try:
         check_output_dir(out)
+        hold_output_lock(out)
     except OutputError as exc:
         return _fail(f"error: {exc}", 2)
     from telesurg.report import reproduce
@@ -507,12 +523,14 @@ def _render_video(run: str, out: str | None, options: dict | None, progress: boo
 
 def _render_video_now(run: str, out: str | None, options: dict | None, progress: bool | None) -> int:
     try:  # importing mujoco fails on a MUJOCO_GL it does not know
-        from telesurg.mcaplog import LogError
+        from telesurg.mcaplog import LogError, resolve_log_path
         from telesurg.render import RenderSettingsError, VideoSettings, render_video
     except Exception as exc:
         return _fail(f"render failed: {type(exc).__name__}: {exc}", 1)
     try:
-        result = render_video(run, out, VideoSettings(**(options or {})), progress=progress)
+        settings = VideoSettings(**(options or {}))
+        hold_output_lock(Path(out).parent if out else resolve_log_path(run).parent)  # the video's folder
+        result = render_video(run, out, settings, progress=progress)
     except (LogError, RenderSettingsError, OutputError) as exc:
         return _fail(f"error: {exc}", 2)
     except BrokenPipeError:
@@ -584,7 +602,8 @@ def main(argv: list[str] | None = None) -> int:
         sys.stderr.write(parser.format_help())
         return 2
     try:
-        status = COMMANDS[args.command](args)
+        with command_scope():  # the output folder locks a command takes are held until it ends
+            status = COMMANDS[args.command](args)
         sys.stdout.flush()
     except BrokenPipeError:  # `telesurg ... | head`: the reader has what it wanted
         _quiet_stdout()

@@ -7,16 +7,26 @@ cardiac motion is named as it ran, never as the paper's.
 
 from __future__ import annotations
 
-from telesurg.scenario import Scenario, is_import_path
+from collections.abc import Mapping
+from typing import Any
+
+from telesurg.scenario import Scenario, is_import_path, toml_value
 
 PAPER_LAW = "adaptive"
+
+
+def user_component(kind: str, path: str, params: Mapping[str, Any]) -> str:
+    """A user's component in words, from its recorded import path and ``custom`` table alone: a reader of a
+    log never imports the module a log names (docs/guide/running.md, "Logs are data")."""
+    given = ", ".join(f"{key} = {toml_value(value)}" for key, value in params.items())
+    return f"custom {kind} {path} (a user's component, not imported)" + (f" with {{{given}}}" if given else "")
 
 
 def law(s: Scenario) -> str:
     """The control law in words: its name (the paper's with its leakage, a base coupling, a custom class)."""
     name = s.controller.law
     if is_import_path(name):
-        return f"custom law {name} (imported)"
+        return user_component("law", name, s.controller.custom)
     if name == PAPER_LAW:
         leak = f", leakage {s.controller.leakage:g} 1/s" if s.controller.leakage else ""
         return f"adaptive (the paper's){leak}"
@@ -33,7 +43,7 @@ def network(s: Scenario) -> str:
     """The channel in words: its base delays (ms), profile, jitter, loss, playout and preset, or a custom model."""
     c = s.channel
     if is_import_path(c.model):
-        return f"custom channel {c.model} (imported)"
+        return user_component("channel", c.model, c.custom)
     parts = []
     if c.forward_trace_ms or c.backward_trace_ms:
         parts.append("traced delays" + ("" if c.forward_trace_ms and c.backward_trace_ms else " (one way)"))
@@ -56,7 +66,8 @@ def network(s: Scenario) -> str:
 def tissue(s: Scenario) -> str:
     """The tissue in words: its model and contact (attached, or unilateral with its surface and friction)."""
     t = s.tissue
-    model = f"custom tissue {t.model} (imported)" if is_import_path(t.model) else t.model.replace("_", "-")
+    model = (user_component("tissue", t.model, t.custom) if is_import_path(t.model)
+             else t.model.replace("_", "-"))
     if t.contact == "attached":
         return f"{model}, attached to the tip (the paper's contact)"
     if s.slave.arm != "planar2":
@@ -98,7 +109,7 @@ def operator(s: Scenario) -> str:
     """The operator's intent in words: the sinusoid F* (N, rad/s, direction), the waypoints, or a custom model."""
     o = s.operator
     if is_import_path(o.model):
-        return f"custom operator {o.model} (imported)"
+        return user_component("operator", o.model, o.custom)
     if o.intent == "waypoints":
         w = o.waypoints
         deepest = min((p[2] for p in w), default=0.0)

@@ -25,7 +25,15 @@ from mcap.writer import CompressionType, Writer
 from telesurg.mcaplog import READ_ERRORS, LogError, resolve_log_path
 from telesurg.network.config import embed_traces
 from telesurg.outputs import atomic_path, short_text
-from telesurg.scenario import Scenario, scenario_from_dict, with_overrides
+from telesurg.scenario import (
+    Scenario,
+    ScenarioError,
+    load_components,
+    parse_override,
+    scenario_from_dict,
+    unimported_components,
+    with_overrides,
+)
 
 
 @dataclass
@@ -300,8 +308,16 @@ def _preset_refills(data: dict, overrides: list[str]) -> dict:
     return {**data, "channel": refill_preset(data["channel"], given)}
 
 
-def logged_scenario(run: str | Path, overrides: list[str] = ()) -> Scenario:
+def logged_scenario(run: str | Path, overrides: list[str] = (), *, to_run: bool = False,
+                    trust_components: bool = False) -> Scenario:
     """The scenario a log was made with (its ``scenario`` metadata), plus any --set overrides.
+
+    A log is data: a user component it names (``"package.module:Class"``) is checked as an
+    import path and not imported. ``to_run`` (``telesurg run --from``): the scenario is to be
+    run, so each such component is imported and checked, which runs its module's code; a
+    component the log names whose module this process has not imported already (an API user's
+    own code) is refused with ScenarioError unless ``trust_components`` (``--trust-components``).
+    A component set by an override is the user's own choice and is imported as a scenario file's.
 
     Raises LogError if the log has no scenario or its stored sha256 does not
     match the stored JSON (the metadata was altered), ScenarioError for a bad override.
@@ -328,4 +344,13 @@ def logged_scenario(run: str | Path, overrides: list[str] = ()) -> Scenario:
     data = with_overrides(data, overrides)
     if isinstance(data.get("channel"), dict):  # a trace file given by --set: read it, relative to cwd
         data["channel"] = embed_traces(data["channel"], Path.cwd())
-    return scenario_from_dict(data)
+    scenario = scenario_from_dict(data, import_components=False)
+    if to_run:
+        given = {".".join(parse_override(text)[0]) for text in overrides}
+        named = [(key, value) for key, value in unimported_components(scenario) if key not in given]
+        if named and not trust_components:
+            key, value = named[0]
+            raise ScenarioError(f"{path} names user code ({key} = {json.dumps(value)}); rerun with "
+                                "--trust-components to import it")
+        load_components(scenario)
+    return scenario

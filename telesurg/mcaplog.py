@@ -279,18 +279,20 @@ class StateLog:
         Returns
         -------
         telesurg.scenario.Scenario
-            The scenario, validated again by this version.
+            The scenario, validated again by this version. A user component it names
+            (``"package.module:Class"``) is checked as an import path and never imported: a log is
+            data, and reading it runs no code it names (docs/guide/running.md, "Logs are data").
 
         Raises
         ------
         telesurg.config.ConfigError
-            This version refuses it (or cannot import a component it names).
+            This version refuses it.
         KeyError
             The log has no scenario metadata.
         """
         from telesurg.scenario import scenario_from_dict
 
-        return scenario_from_dict(json.loads(self.metadata["scenario"]["json"]))
+        return scenario_from_dict(json.loads(self.metadata["scenario"]["json"]), import_components=False)
 
 
 def scenario_of(log: StateLog, path: Path) -> Scenario:
@@ -300,9 +302,9 @@ def scenario_of(log: StateLog, path: Path) -> Scenario:
 
     try:
         return log.scenario()
-    except ScenarioError as exc:  # e.g. a user's component that is not importable in this environment
-        raise LogError(f"{path}: the scenario it was run with cannot be rebuilt here (an import that fails, "
-                       f"or a value this version refuses): {short_text(str(exc), 200)}") from None
+    except ScenarioError as exc:  # a value this version refuses (a component is never imported here)
+        raise LogError(f"{path}: the scenario it was run with cannot be rebuilt here (a value this "
+                       f"version refuses): {short_text(str(exc), 200)}") from None
     except (KeyError, ValueError, TypeError) as exc:
         raise LogError(f"{path}: no readable scenario metadata ({type(exc).__name__}: "
                        f"{short_text(str(exc), 200)})") from None

@@ -509,17 +509,31 @@ def import_component(key: str, path: str) -> type:
     return cls
 
 
-def _check_components(s: Scenario) -> None:
-    custom = s.python_components()
-    for key, path in custom:
+def load_components(s: Scenario) -> None:
+    """Import and check every user component ``s`` names (ScenarioError in one line): run its code."""
+    for key, path in s.python_components():
         import_component(key, path)
+
+
+def unimported_components(s: Scenario) -> list[tuple[str, str]]:
+    """(key, import path) of each user component whose module this process has not imported yet: what
+    running a scenario read from a log would import (code the log names, run only with the user's consent)."""
+    import sys
+
+    return [(key, path) for key, path in s.python_components() if path.partition(":")[0] not in sys.modules]
+
+
+def _check_components(s: Scenario, import_components: bool = True) -> None:
+    custom = s.python_components()  # each an import path, its syntax checked by the key's own check
+    if import_components:
+        load_components(s)
     if custom and s.simulation.engine == "native":
         key, path = custom[0]
         raise ScenarioError(f"{key} = {shown(path)} is a Python component, which the native engine cannot "
                             "run: set simulation.engine = \"python\"")
 
 
-def _check_consistency(s: Scenario) -> None:
+def _check_consistency(s: Scenario, import_components: bool = True) -> None:
     dt = s.simulation.timestep
     _check_whole_steps("simulation.duration", s.simulation.duration, dt)
     if s.steps < 1:
@@ -534,7 +548,7 @@ def _check_consistency(s: Scenario) -> None:
         _check_whole_steps(f"simulation.{key} (as its period 1/{key})", 1.0 / rate, dt)
     _check_channel(s)
     _check_motion_and_intent(s)
-    _check_components(s)
+    _check_components(s, import_components)
 
 
 SECTIONS = {f.name: f for f in dataclasses.fields(Scenario)}
@@ -710,12 +724,18 @@ def _check_task_space(s: Scenario, arms: dict[str, _ArmChoice]) -> None:
                     "\"task_wave\" needs at least one timestep each way (a zero delay is an algebraic loop)")
 
 
-def scenario_from_dict(data: Mapping[str, Any]) -> Scenario:
+def scenario_from_dict(data: Mapping[str, Any], *, import_components: bool = True) -> Scenario:
     """Build and validate a scenario from TOML-shaped data (missing keys take defaults).
 
     Each side's arm is read first: it sizes q0 and dq0 (an MJCF arm fills them from its file's
     home keyframe when they are not given) and theta_hat0 ([] on MJCF arms, for
     controller.theta_hat0_scale times the arm's own theta).
+
+    ``import_components`` (a scenario the user wrote): import each user component it names
+    (``"package.module:Class"``) and check its methods. False (a scenario read from a log or any
+    file that is data): check each import path's syntax only, and import nothing; a reader
+    describes the component by its path (:mod:`telesurg.describe`), and running it needs
+    :func:`load_components` first (``telesurg run --from --trust-components``).
     """
     if not isinstance(data, Mapping):
         raise ScenarioError(f"a scenario is a table of sections, got {shown(data)}")
@@ -749,7 +769,7 @@ def scenario_from_dict(data: Mapping[str, Any]) -> Scenario:
         changes["controller"] = dataclasses.replace(base.controller, theta_hat0=(), reference="home")
     scenario = dataclasses.replace(base, **changes)
     _check_arms(scenario, arms)
-    _check_consistency(scenario)
+    _check_consistency(scenario, import_components)
     return scenario
 
 

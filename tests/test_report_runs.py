@@ -132,7 +132,8 @@ def test_a_custom_law_is_named_by_its_import_path(tmp_path, monkeypatch):
                                     "controller.law=my_spring_law:Spring", "controller.custom.stiffness=40"])
     assert simulate(scenario, out, progress=False, scene=False).status == "ok"
     text = report_run(out, tmp_path / "report").markdown_path.read_text()
-    assert "custom law my_spring_law:Spring (imported)" in text and "**agrees**" not in text
+    assert "custom law my_spring_law:Spring (a user's component, not imported) with {stiffness = 40}" in text
+    assert "**agrees**" not in text
     sys.modules.pop("my_spring_law", None)
 
 
@@ -209,5 +210,6 @@ def test_the_note_on_a_custom_law_names_it_once():
 
     note = not_judged_note(load_scenario(None, ['controller.law="user_components:MyLaw"',
                                                  'simulation.engine="python"']))
-    assert note.startswith("This run used custom law user_components:MyLaw (imported), not the paper's")
+    assert note.startswith("This run used custom law user_components:MyLaw (a user's component, not imported), "
+                           "not the paper's")
     assert "the pd law" in not_judged_note(load_scenario(None, ['controller.law="pd"']))

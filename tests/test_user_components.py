@@ -108,13 +108,14 @@ def test_a_law_may_answer_in_numpy(tmp_path):
 
 @pytest.mark.parametrize("overrides,words", [
     (['tissue.model="user_components:ScalarTissue"', "tissue.custom.stiffness=5.0"],
-     ["run failed", "tissue.model = 'user_components:ScalarTissue': force() returned 1.0; expected two floats"]),
+     ["error: tissue.model = 'user_components:ScalarTissue': ScalarTissue.force returned 1.0;",
+      "expected two floats"]),
     (['tissue.model="user_components:ScalarTissue"'],
      ["tissue.model = 'user_components:ScalarTissue': ScalarTissue(params, context) raised KeyError"]),
     (['controller.law="user_components:OneArgument"'],
      ["controller.law = 'user_components:OneArgument': OneArgument(params, context) raised TypeError"]),
     (['controller.law="user_components:FailingLaw"'],
-     ["controller.law = 'user_components:FailingLaw': torque() raised KeyError: \"'stiffness'\""]),
+     ["controller.law = 'user_components:FailingLaw': FailingLaw.torque raised KeyError: 'stiffness'"]),
 ])
 def test_a_component_that_fails_in_the_run_is_named_in_the_one_line(tmp_path, overrides, words):
     """Not a bare "TypeError: 'float' object is not iterable": which key, which class, which method."""
@@ -124,14 +125,23 @@ def test_a_component_that_fails_in_the_run_is_named_in_the_one_line(tmp_path, ov
     one_line(err, *words)
 
 
-def test_report_and_render_on_a_log_whose_component_is_not_importable_say_so(tmp_path):
+def test_report_and_render_need_no_import_and_a_trusted_rerun_says_it_cannot_import(tmp_path):
+    """A log is data (tests/test_logs_are_data.py): report and render describe the component by its path
+    without its module; a rerun imports it, so one whose module is not importable is refused in one line."""
+    import os
+
     status, _, err = cli("run", *LAW, *PYTHON, "--out", tmp_path / "a")
     assert status == 0, err
-    for command in ("report", "render"):
-        result = telesurg(command, tmp_path / "a", env={"PYTHONPATH": ""})  # user_components not on the path
-        assert result.returncode == 2
-        one_line(result.stderr, "the scenario it was run with cannot be rebuilt here",
-                 "controller.law = 'user_components:MyLaw': cannot import user_components")
+    nowhere = {"PYTHONPATH": "", "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}  # user_components not on the path
+    result = telesurg("report", tmp_path / "a", env=nowhere)
+    assert result.returncode == 0, result.stderr
+    assert "custom law user_components:MyLaw (a user's component, not imported)" in (
+        tmp_path / "a" / "report" / "report.md").read_text()
+    result = telesurg("render", tmp_path / "a", "--width", "160", "--height", "120", "--fps", "10", env=nowhere)
+    assert result.returncode == 0, result.stderr
+    result = telesurg("run", "--from", tmp_path / "a", "--trust-components", "--out", tmp_path / "b", env=nowhere)
+    assert result.returncode == 2
+    one_line(result.stderr, "controller.law = 'user_components:MyLaw': cannot import user_components")
 
 
 def test_a_component_may_replace_its_own_methods_and_answer_in_any_iterable(tmp_path):
@@ -146,7 +156,8 @@ def test_a_scalar_message_is_named_in_the_one_line(tmp_path):
     status, _, err = cli("run", *LAW, *PYTHON, "--set", 'controller.law="user_components:ScalarMessage"',
                          "--out", tmp_path / "a")
     assert status == 1
-    one_line(err, "controller.law = 'user_components:ScalarMessage': message() returned", "at most 4 floats")
+    one_line(err, "controller.law = 'user_components:ScalarMessage': ScalarMessage.message returned",
+             "at most 4 floats")
 
 
 def test_a_failing_component_keeps_the_rows_made_before_it_failed(tmp_path):

@@ -143,7 +143,7 @@ class _Layout:
         from telesurg.scenario import scenario_from_dict
 
         data = self.description.get("base_scenario")
-        return scenario_from_dict(data) if data is not None else None
+        return scenario_from_dict(data, import_components=False) if data is not None else None  # data
 
 
 def boundary(layout: _Layout, x: str, y: str, fixed: dict[str, float] | None = None):
