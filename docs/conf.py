@@ -44,6 +44,7 @@ exclude_patterns = [
     "gallery/*.ipynb", "gallery/*.py", "gallery/*.zip", "gallery/*.json",
 ]
 templates_path = ["_templates"]
+smartquotes = False  # "--set" stays two hyphens in the CLI reference and the prose, as typed
 nitpicky = False
 
 # MyST: Markdown pages stay Markdown (GitHub shows them too); headings to level 4 get anchors.

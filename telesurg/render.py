@@ -176,15 +176,15 @@ def render_video(
 
     out_path = Path(out) if out is not None else path.parent / "video.mp4"
     partial = partial_path(out_path)
-    _claim_output(out_path, partial)
     backend = os.environ.get("MUJOCO_GL", "egl").lower()
     start = time.perf_counter()
-    try:
+    _claim_output(out_path, partial)
+    try:  # from the claim on, a signal anywhere leaves no partial file behind
         scene = replay.scene(model, settings.width, settings.height, settings.camera)
+        bar = _progress(len(times), progress)
     except BaseException:
         partial.unlink(missing_ok=True)
         raise
-    bar = _progress(len(times), progress)
     try:
         with _Encoder(partial, settings.width, settings.height, settings.fps) as encoder:
             for i in range(len(times)):
@@ -193,10 +193,10 @@ def render_video(
                     bar.update()
         os.replace(partial, out_path)
     finally:
+        partial.unlink(missing_ok=True)  # first: a signal during the closes below must not leave it
         scene.close()
         if bar is not None:
             bar.close()
-        partial.unlink(missing_ok=True)
     return RenderResult(out_path, len(times), time.perf_counter() - start, backend)
 
 

@@ -7,10 +7,13 @@ string, or a registered model lands without its anchor in docs/MODELS.md.
 
 from __future__ import annotations
 
+import functools
+import http.server
 import re
 import shutil
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
 import pytest
@@ -98,9 +101,10 @@ def test_the_site_builds_with_no_warning_and_every_page_is_there(built_site):
     scenario_page = (html / "reference" / "scenario.html").read_text()
     for r in reference_rows():
         assert f"{r.section}.{r.key}" in scenario_page
-    cli_page = (html / "reference" / "cli.html").read_text()
+    cli_text = " ".join(re.sub(r"<[^>]+>", "", (html / "reference" / "cli.html").read_text()).split())
     for command in ("run", "check", "scenario", "reproduce", "render", "sweep", "sweep-report", "layout"):
-        assert f"telesurg {command}" in cli_page, command
+        assert f"telesurg {command} [" in cli_text, command  # each command's usage line
+    assert "--set channel.forward_delay=0.5" in cli_text  # options as typed: no smart dashes
     models = (html / "MODELS.html").read_text()
     for _, _, anchor, _ in telesurg_docs.registered_models():
         assert f'id="{anchor}"' in models, anchor
@@ -113,7 +117,7 @@ def test_every_gallery_example_ran_and_drew_its_figure(built_site):
     for example in EXAMPLES:
         page = (gallery / f"{example.stem}.html").read_text()
         assert "sphx-glr-single-img" in page or "sphx-glr-multi-img" in page, f"{example.name} drew no figure"
-        assert (gallery / "images" / "thumb" / f"sphx_glr_{example.stem}_thumb.png").is_file()
+        assert (built_site / "_images" / f"sphx_glr_{example.stem}_thumb.png").is_file()
 
 
 @pytest.mark.xdist_group("docs")
@@ -121,6 +125,21 @@ def test_the_site_has_no_broken_internal_link(built_site):
     linkchecker = shutil.which("linkchecker") or str(Path(sys.executable).with_name("linkchecker"))
     if not Path(linkchecker).exists():
         pytest.skip("linkchecker is not installed (the docs extra has it)")
-    proc = subprocess.run([linkchecker, "--no-status", "--no-warnings", "--ignore-url=/_modules/",
-                           str(built_site / "index.html")], capture_output=True, text=True, timeout=900)
+    # Over HTTP, as a reader gets it (and since linkchecker run as root drops to an account that cannot
+    # read pytest's temporary folders).
+    handler = functools.partial(_QuietHandler, directory=str(built_site))
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    try:
+        proc = subprocess.run([linkchecker, "--no-status", "--no-warnings", "--ignore-url=/_modules/",
+                               f"http://127.0.0.1:{server.server_address[1]}/index.html"],
+                              capture_output=True, text=True, timeout=900)
+    finally:
+        server.shutdown()
     assert proc.returncode == 0, proc.stdout[-4000:]
+    assert "0 errors found" in proc.stdout or "no errors found" in proc.stdout.lower(), proc.stdout[-2000:]
+
+
+class _QuietHandler(http.server.SimpleHTTPRequestHandler):
+    def log_message(self, *args) -> None:
+        pass
