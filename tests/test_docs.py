@@ -78,9 +78,9 @@ def test_the_readme_is_a_front_door():
 
 @pytest.fixture(scope="module")
 def built_site(tmp_path_factory):
-    """The site built as the README says, from a copy of the tree without earlier build outputs."""
+    """The site built as the README says, from a tree without the sources an earlier build generated."""
     out = tmp_path_factory.mktemp("site")
-    for stale in ("gallery", "reference/api", "reference/generated", "_build"):
+    for stale in ("gallery", "reference/api", "reference/generated"):  # generated sources, not the output
         shutil.rmtree(DOCS / stale, ignore_errors=True)
     (DOCS / "sg_execution_times.rst").unlink(missing_ok=True)
     proc = subprocess.run([sys.executable, "-m", "sphinx", "-W", "--keep-going", "-q", "-b", "html",
