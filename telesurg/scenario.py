@@ -28,7 +28,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from telesurg.config import ConfigError, Gain, build, name_shown, plain, shown, spec, to_dict
+from telesurg.config import ConfigError, Gain, KeyRow, build, name_shown, plain, shown, spec, to_dict
 from telesurg.config import reference_rows as config_rows
 from telesurg.control import LAWS, TASK_LAWS
 from telesurg.network.config import ChannelConfig, apply_preset, embed_traces
@@ -958,16 +958,10 @@ def load_scenario(path: str | Path | None = None, overrides: list[str] = ()) -> 
     return scenario_from_dict(data)
 
 
-class ReferenceRow(typing.NamedTuple):
-    """One scenario key: its section, its key within the section, and its declaration (config.KeyRow)."""
-
-    section: str
-    key: str
-    default: str
-    unit: str
-    doc: str
-    type: str
-    bounds: str
+#: One scenario key: its section, then config.KeyRow's fields (its key within the section, default, unit,
+#: doc, type, bounds), so the two row types cannot drift apart.
+ReferenceRow = typing.NamedTuple("ReferenceRow", [("section", str), *typing.get_type_hints(KeyRow).items()])
+ReferenceRow.__doc__ = "One scenario key: its section, its key within the section, and its declaration (config.KeyRow)."
 
 
 def reference_rows() -> list[ReferenceRow]:
@@ -980,8 +974,7 @@ def reference_rows() -> list[ReferenceRow]:
     base = Scenario()
     for section in dataclasses.fields(base):
         for row in config_rows(getattr(base, section.name), section.name):
-            rows.append(ReferenceRow(section.name, row.key.partition(".")[2], row.default, row.unit, row.doc,
-                                     row.type, row.bounds))
+            rows.append(ReferenceRow(section.name, *row._replace(key=row.key.partition(".")[2])))
     return rows
 
 
